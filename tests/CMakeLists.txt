@@ -1,0 +1,25 @@
+# Every test of the project, run through CTest: C++ unit tests (GoogleTest), golden tests of
+# the thesis reproduction, closed-loop tests, Python tests (pytest), MCU and HIL tests.
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+file(GLOB HHV_UNIT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*.cpp)
+add_executable(hhv_unit_tests ${HHV_UNIT_SOURCES})
+target_link_libraries(hhv_unit_tests PRIVATE hhv_host GTest::gtest_main)
+target_compile_definitions(hhv_unit_tests PRIVATE
+  HHV_SHARED_DIR="${HHV_SHARED_DIR}" HHV_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+gtest_discover_tests(hhv_unit_tests DISCOVERY_TIMEOUT 60
+  PROPERTIES ENVIRONMENT "HHV_SHARED_DIR=${HHV_SHARED_DIR}")
+
+# Python tests (pytest) live in tests/python and tests/hil; each file is one CTest test.
+function(hhv_pytest name file)
+  add_test(NAME ${name}
+    COMMAND ${HHV_PYTHON} -m pytest -q -p no:cacheprovider ${file} ${ARGN})
+  set_tests_properties(${name} PROPERTIES ENVIRONMENT
+    "HHV_BIN=${CMAKE_BINARY_DIR}/bin;HHV_SHARED_DIR=${HHV_SHARED_DIR};HHV_SOURCE_DIR=${CMAKE_SOURCE_DIR};HHV_M4F_BUILD=${CMAKE_SOURCE_DIR}/build-m4f")
+endfunction()
+file(GLOB HHV_PYTESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/python/test_*.py)
+foreach(f ${HHV_PYTESTS})
+  get_filename_component(stem ${f} NAME_WE)
+  hhv_pytest(py.${stem} ${f})
+endforeach()

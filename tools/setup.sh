@@ -1,0 +1,40 @@
+#!/usr/bin/env bash
+# Installs what a fresh Debian 12 machine lacks to build and test hhv-hil: Debian packages
+# with apt and the Python packages into the project virtualenv .venv/. Idempotent and quiet.
+set -euo pipefail
+here=$(cd "$(dirname "$0")/.." && pwd)
+cd "$here"
+
+# Debian packages the build, the tests and the tools use.
+debs=(
+  build-essential cmake ninja-build git pkg-config
+  libeigen3-dev libgtest-dev libgmock-dev libbenchmark-dev nlohmann-json3-dev libcli11-dev
+  gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm
+  qemu-system-x86 busybox-static cpio kmod can-utils iproute2
+  clang libclang-rt-14-dev valgrind
+  python3 python3-venv python3-pip
+)
+missing=()
+for p in "${debs[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "setup: installing Debian packages: ${missing[*]}"
+  SUDO=""; [ "$(id -u)" = 0 ] || SUDO=sudo
+  $SUDO apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+fi
+
+# Python packages, pinned, into the project virtualenv (Debian refuses pip into its Python).
+req="$here/tools/requirements.txt"
+stamp="$here/.venv/.requirements.sha256"
+want=$(cat "$req" "$here"/tools/pyproject.toml 2>/dev/null | sha256sum | cut -d' ' -f1 || true)
+if [ ! -x "$here/.venv/bin/python" ] || [ "$(cat "$stamp" 2>/dev/null)" != "$want" ]; then
+  echo "setup: preparing the Python virtualenv .venv"
+  [ -x "$here/.venv/bin/python" ] || python3 -m venv "$here/.venv"
+  "$here/.venv/bin/python" -m pip install -q --disable-pip-version-check -r "$req"
+  if [ -f "$here/tools/pyproject.toml" ]; then
+    "$here/.venv/bin/python" -m pip install -q --disable-pip-version-check -e "$here/tools"
+  fi
+  echo "$want" > "$stamp"
+fi
