@@ -1,0 +1,13 @@
+// The thesis' quasi-static model of the power-split hydraulic hybrid drivetrain, header-only,
+// templated on the scalar type (float on the ECU, double on the host). Include this one header.
+#pragma once
+
+#include "calibration.hpp"
+#include "drivetrain.hpp"
+#include "engine.hpp"
+#include "fzero.hpp"
+#include "gear_schedule.hpp"
+#include "hydraulic_units.hpp"
+#include "objective.hpp"
+#include "optimiser.hpp"
+#include "road_load.hpp"
