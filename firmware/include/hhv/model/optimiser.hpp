@@ -119,38 +119,53 @@ Real thesis_start_point(int k) {
   return k < 5 ? Real(k) * Real(0.1) : Real(1) - Real(10 - k) * Real(0.1);
 }
 
-/// Appendix C (HHV) for one sample: when v > 0 and v̇ ≥ 0, a root of h from each of the 11
-/// starting points 0, 0.1, …, 1 by fzero; a root is kept when g1–g3 ≤ 0, 0 ≤ α̂m ≤ 1 and the
-/// efficiency beats the current choice's. Costs 11 fzero calls (tens of evaluations each).
+/// Appendix C (HHV) at a wheel operating point: a root of h from each of the 11 starting
+/// points 0, 0.1, …, 1 by fzero; a root is kept when g1–g3 ≤ 0, 0 ≤ α̂m ≤ 1 and the efficiency
+/// beats the current choice's. The caller applies the thesis' gating (v > 0, v̇ ≥ 0).
+/// Costs 11 fzero calls (tens of evaluations each) plus 23 evaluations.
 template <typename Real>
-Choice<Real> thesis_choice(const Calibration<Real>& cal, const BsfcPolynomial<Real>& bsfc,
-                           Real vehicle_speed_m_s, Real vehicle_accel_m_s2) {
+Choice<Real> thesis_choice_at_wheel(const Calibration<Real>& cal, const BsfcPolynomial<Real>& bsfc,
+                                    Real wheel_speed, Real wheel_torque, Real gearbox_ratio) {
   Choice<Real> out{};
   out.motor_displacement_ratio = Real(0);
   auto objfun = [&](Real alpha) {
     ++out.evaluations;
-    return evaluate(cal, bsfc, vehicle_speed_m_s, vehicle_accel_m_s2, alpha);
+    return evaluate_at_wheel(cal, bsfc, wheel_speed, wheel_torque, gearbox_ratio, alpha);
   };
-  if (vehicle_speed_m_s > Real(0) && vehicle_accel_m_s2 >= Real(0)) {
-    for (int k = 0; k <= 10; ++k) {
-      const Real eta_o = objfun(out.motor_displacement_ratio).overall_efficiency;
-      auto h = [&](Real y) {
-        const Evaluation<Real> e = objfun(y);
-        return FzeroSample<Real>{e.constraint_h, !e.complex_in_matlab};
-      };
-      const FzeroResult<Real> r = fzero(h, thesis_start_point<Real>(k));
-      const Real x = r.root;
-      const Evaluation<Real> e = objfun(x);
-      if (e.constraint_g[0] <= Real(0) && e.constraint_g[1] <= Real(0) &&
-          e.constraint_g[2] <= Real(0) && x <= Real(1) && x >= Real(0) &&
-          e.overall_efficiency > eta_o) {
-        out.motor_displacement_ratio = x;
-      }
+  for (int k = 0; k <= 10; ++k) {
+    const Real eta_o = objfun(out.motor_displacement_ratio).overall_efficiency;
+    auto h = [&](Real y) {
+      const Evaluation<Real> e = objfun(y);
+      return FzeroSample<Real>{e.constraint_h, !e.complex_in_matlab};
+    };
+    const FzeroResult<Real> r = fzero(h, thesis_start_point<Real>(k));
+    const Real x = r.root;
+    const Evaluation<Real> e = objfun(x);
+    if (e.constraint_g[0] <= Real(0) && e.constraint_g[1] <= Real(0) &&
+        e.constraint_g[2] <= Real(0) && x <= Real(1) && x >= Real(0) &&
+        e.overall_efficiency > eta_o) {
+      out.motor_displacement_ratio = x;
     }
   }
   out.at_choice = objfun(out.motor_displacement_ratio);
-  out.conventional = evaluate(cal, bsfc, vehicle_speed_m_s, vehicle_accel_m_s2, Real(0));
+  out.conventional = evaluate_at_wheel(cal, bsfc, wheel_speed, wheel_torque, gearbox_ratio, Real(0));
   return out;
+}
+
+/// Appendix C (HHV) for one sample (v, v̇): the CVT is tried only when v > 0 and v̇ ≥ 0.
+template <typename Real>
+Choice<Real> thesis_choice(const Calibration<Real>& cal, const BsfcPolynomial<Real>& bsfc,
+                           Real vehicle_speed_m_s, Real vehicle_accel_m_s2) {
+  const Real w = wheel_speed_rad_s(cal, vehicle_speed_m_s);
+  const Real t = wheel_torque_Nm(cal, vehicle_speed_m_s, vehicle_accel_m_s2);
+  const Real xi = gear_ratio(cal, gear_for_speed(cal, vehicle_speed_m_s));
+  if (vehicle_speed_m_s > Real(0) && vehicle_accel_m_s2 >= Real(0)) {
+    return thesis_choice_at_wheel(cal, bsfc, w, t, xi);
+  }
+  Choice<Real> c{};
+  c.conventional = c.at_choice = evaluate_at_wheel(cal, bsfc, w, t, xi, Real(0));
+  c.evaluations = 1;
+  return c;
 }
 
 }  // namespace hhv::model
