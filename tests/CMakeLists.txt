@@ -11,6 +11,9 @@ target_compile_definitions(hhv_unit_tests PRIVATE
 gtest_discover_tests(hhv_unit_tests DISCOVERY_TIMEOUT 60
   PROPERTIES ENVIRONMENT "HHV_SHARED_DIR=${HHV_SHARED_DIR}")
 
+# Host builds of the emulated-MCU vector runner (tests/mcu); its tests are pytest files.
+add_subdirectory(mcu)
+
 # Python tests (pytest) live in tests/python and tests/hil; each file is one CTest test.
 function(hhv_pytest name file)
   add_test(NAME ${name}

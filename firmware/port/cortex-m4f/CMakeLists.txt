@@ -1,0 +1,30 @@
+# The Cortex-M4F test image for QEMU mps2-an386: startup, linker script and the vector runner
+# (tests/mcu/vector_runner.cpp, Real=float) over raw semihosting; prints its size when built.
+enable_language(C)
+
+set(HHV_RUNNER_DIR ${PROJECT_SOURCE_DIR}/tests/mcu)
+set(HHV_M4F_LINKER_SCRIPT ${CMAKE_CURRENT_SOURCE_DIR}/mps2_an386.ld)
+
+add_executable(hhv_vector_runner_m4f
+  ${CMAKE_CURRENT_SOURCE_DIR}/startup.c
+  ${CMAKE_CURRENT_SOURCE_DIR}/runner_platform_semihosting.cpp
+  ${HHV_RUNNER_DIR}/vector_runner.cpp)
+set_target_properties(hhv_vector_runner_m4f PROPERTIES
+  OUTPUT_NAME hhv_vector_runner SUFFIX .elf
+  RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin
+  LINK_DEPENDS ${HHV_M4F_LINKER_SCRIPT})
+target_include_directories(hhv_vector_runner_m4f PRIVATE
+  ${CMAKE_CURRENT_SOURCE_DIR} ${HHV_RUNNER_DIR})
+target_compile_definitions(hhv_vector_runner_m4f PRIVATE HHV_RUNNER_REAL=float)
+target_compile_features(hhv_vector_runner_m4f PRIVATE cxx_std_17)
+target_link_libraries(hhv_vector_runner_m4f PRIVATE hhv::firmware)
+target_compile_options(hhv_vector_runner_m4f PRIVATE -Wall -Wextra -Werror
+  $<$<COMPILE_LANGUAGE:CXX>:-Wpedantic -Wshadow -Wconversion -Wno-sign-conversion>)
+# rdimon.specs: newlib with semihosting system calls (the image itself only uses the raw calls
+# of semihosting.h); -nostartfiles: startup.c replaces crt0.
+target_link_options(hhv_vector_runner_m4f PRIVATE
+  --specs=rdimon.specs -nostartfiles -T${HHV_M4F_LINKER_SCRIPT}
+  -Wl,-Map=${CMAKE_BINARY_DIR}/bin/hhv_vector_runner.map -Wl,--print-memory-usage)
+add_custom_command(TARGET hhv_vector_runner_m4f POST_BUILD
+  COMMAND ${CMAKE_SIZE} $<TARGET_FILE:hhv_vector_runner_m4f>
+  VERBATIM)

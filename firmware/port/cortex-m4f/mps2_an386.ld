@@ -1,0 +1,80 @@
+/* Linker script of the Cortex-M4F test image for QEMU's mps2-an386 (hw/arm/mps2.c):
+ * code and constants in ZBT SSRAM1 at 0x00000000 (4 MiB); stack, data and bss in SSRAM2&3. */
+ENTRY(hhv_reset_handler)
+
+MEMORY
+{
+  CODE (rx)  : ORIGIN = 0x00000000, LENGTH = 4M   /* ZBT SSRAM1, the board's "flash" */
+  RAM  (rwx) : ORIGIN = 0x20000000, LENGTH = 4M   /* ZBT SSRAM 2&3 */
+}
+
+/* The stack sits at the bottom of RAM and grows down towards 0x1FFFFFFF, which is unmapped:
+ * an overflow faults (QEMU stops with a non-zero status) instead of corrupting .bss.
+ * The image has no heap. */
+HHV_STACK_BYTES = 16K;
+
+SECTIONS
+{
+  .vectors : { KEEP(*(.vectors)) } > CODE
+
+  .text :
+  {
+    *(.text .text.*)
+    *(.rodata .rodata.*)
+    KEEP(*(.init)) KEEP(*(.fini))
+    . = ALIGN(4);
+  } > CODE
+
+  .ARM.extab : { *(.ARM.extab* .gnu.linkonce.armextab.*) } > CODE
+  .ARM.exidx :
+  {
+    __exidx_start = .;
+    *(.ARM.exidx* .gnu.linkonce.armexidx.*)
+    __exidx_end = .;
+  } > CODE
+
+  .preinit_array :
+  {
+    __preinit_array_start = .;
+    KEEP(*(.preinit_array*))
+    __preinit_array_end = .;
+  } > CODE
+  .init_array :
+  {
+    __init_array_start = .;
+    KEEP(*(SORT(.init_array.*)))
+    KEEP(*(.init_array*))
+    __init_array_end = .;
+  } > CODE
+  .fini_array :
+  {
+    KEEP(*(SORT(.fini_array.*)))
+    KEEP(*(.fini_array*))
+  } > CODE
+
+  .stack (NOLOAD) :
+  {
+    . = ALIGN(8);
+    . += HHV_STACK_BYTES;
+    . = ALIGN(8);
+    __stack_top = .;
+  } > RAM
+
+  .data : ALIGN(4)
+  {
+    __data_start = .;
+    *(.data .data.*)
+    . = ALIGN(4);
+    __data_end = .;
+  } > RAM AT > CODE
+  __data_load_start = LOADADDR(.data);
+
+  .bss (NOLOAD) : ALIGN(4)
+  {
+    __bss_start = .;
+    *(.bss .bss.* COMMON)
+    . = ALIGN(4);
+    __bss_end = .;
+  } > RAM
+
+}

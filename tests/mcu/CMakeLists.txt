@@ -1,0 +1,20 @@
+# Host builds of the vector runner (the same source as the Cortex-M4F image's): build/bin/
+# hhv_vector_runner with Real=float (what the MCU runs) and hhv_vector_runner_double.
+set(HHV_VECTOR_RUNNER_SOURCES
+    ${CMAKE_CURRENT_SOURCE_DIR}/vector_runner.cpp
+    ${CMAKE_CURRENT_SOURCE_DIR}/runner_platform_host.cpp)
+
+foreach(real float double)
+  if(real STREQUAL "float")
+    set(target hhv_vector_runner)
+  else()
+    set(target hhv_vector_runner_${real})
+  endif()
+  add_executable(${target} ${HHV_VECTOR_RUNNER_SOURCES})
+  target_compile_features(${target} PRIVATE cxx_std_17)
+  target_compile_definitions(${target} PRIVATE HHV_RUNNER_REAL=${real})
+  target_include_directories(${target} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(${target} PRIVATE hhv::firmware)
+  hhv_warnings(${target})
+  hhv_firmware_flags(${target})
+endforeach()

@@ -1,0 +1,170 @@
+// The vector runner: replays a recorded input vector (docs/mcu.md) through the firmware
+// library and prints one line per record. One source, built for the MCU image and the host.
+//
+// Usage: hhv_vector_runner VECTOR [--cycles]
+// Real is HHV_RUNNER_REAL (float on the MCU and in build/bin/hhv_vector_runner, double in
+// build/bin/hhv_vector_runner_double). Exit status: 0 done, 2 bad usage or bad vector.
+#include <cstdint>
+#include <cstring>
+
+#include "line_reader.hpp"
+#include "line_writer.hpp"
+#include "road_load_workload.hpp"
+#include "runner_platform.hpp"
+#include "vector_record.hpp"
+
+#ifndef HHV_RUNNER_REAL
+#define HHV_RUNNER_REAL float
+#endif
+#define HHV_STRINGIFY_2(x) #x
+#define HHV_STRINGIFY(x) HHV_STRINGIFY_2(x)
+
+namespace {
+
+using Real = HHV_RUNNER_REAL;
+using hhv::mcu::LineReader;
+using hhv::mcu::LineStatus;
+using hhv::mcu::LineWriter;
+using hhv::mcu::ReadStatus;
+using hhv::mcu::Record;
+using hhv::mcu::RecordKind;
+namespace platform = hhv::mcu::platform;
+
+/// The workload `eval` records run. Adding the controller workload means adding a second
+/// member for `frame`/`step` records in Runner below (see docs/mcu.md).
+using EvalWorkload = hhv::mcu::RoadLoadWorkload<Real>;
+
+constexpr const char* kProgram = "hhv_vector_runner";
+
+/// Counts of what the runner did; they only grow.
+struct Counters {
+  std::uint32_t eval_records = 0;
+  std::uint32_t frame_records = 0;
+  std::uint32_t step_records = 0;
+};
+
+/// The runner's state, in static storage (no heap, small stack).
+struct Runner {
+  LineReader reader;
+  LineWriter out;
+  EvalWorkload eval;
+  Counters counters;
+  bool report_cycles = false;
+  bool have_counter = false;
+};
+
+Runner g_runner;
+
+/// Prints "hhv_vector_runner: WHERE: WHAT; TODO" on standard error and returns 2.
+int fail(const char* where, unsigned long line, const char* what, const char* todo) {
+  LineWriter& err = g_runner.out;
+  err.text(kProgram).text(": ").text(where);
+  if (line != 0U) err.text(":").integer(line);
+  err.text(": ").text(what).text("; ").text(todo);
+  err.flush_err();
+  return 2;
+}
+
+/// Cycles elapsed between two counter reads, modulo the counter's wrap-around.
+std::uint64_t elapsed(std::uint64_t start, std::uint64_t end) {
+  const std::uint64_t modulus = platform::cycle_counter_modulus();
+  return modulus == 0U ? end - start : (end + modulus - start) % modulus;
+}
+
+/// Runs one record; returns 0 or the exit status of a failure.
+int run_record(const Record<Real>& record, const char* path, unsigned long line) {
+  Runner& r = g_runner;
+  switch (record.kind) {
+    case RecordKind::eval: {
+      const std::uint64_t start = r.have_counter ? platform::read_cycle_counter() : 0U;
+      const auto result = r.eval.evaluate(record);
+      const std::uint64_t end = r.have_counter ? platform::read_cycle_counter() : 0U;
+      r.eval.print(record, result, r.out);
+      if (r.report_cycles) r.out.text(" cycles=").integer(elapsed(start, end));
+      r.out.flush_out();
+      ++r.counters.eval_records;
+      return 0;
+    }
+    case RecordKind::frame:
+      // Until the controller workload exists the runner echoes what it would hand over.
+      r.out.integer(record.t_us).text(" rx ").frame(record.frame);
+      r.out.flush_out();
+      ++r.counters.frame_records;
+      return 0;
+    case RecordKind::step:
+      return fail(path, line, "'step' records need the controller workload",
+                  "this runner has none yet (hhv/control/controller.hpp); remove the step lines");
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Runner& r = g_runner;
+  if (argc < 2 || argc > 3 || (argc == 3 && std::strcmp(argv[2], "--cycles") != 0)) {
+    return fail("usage", 0, "expected: hhv_vector_runner VECTOR [--cycles]",
+                "give the path of a vector file (docs/mcu.md, 'Vector format')");
+  }
+  const char* path = argv[1];
+  r.report_cycles = argc == 3;
+  if (!platform::open_vector(path)) {
+    return fail(path, 0, "cannot open the vector file",
+                "check the path (under QEMU it is relative to QEMU's working directory)");
+  }
+  if (r.report_cycles) {
+    r.have_counter = platform::start_cycle_counter();
+    if (!r.have_counter) {
+      return fail("--cycles", 0, "this machine has no cycle counter", "run without --cycles");
+    }
+  }
+
+  r.out.text("# ").text(kProgram).text(" real=").text(HHV_STRINGIFY(HHV_RUNNER_REAL))
+      .text(" workload=").text(EvalWorkload::kName);
+  if (r.report_cycles) r.out.text(" cycles=").text(platform::cycle_counter_unit());
+  r.out.flush_out();
+
+  bool header_seen = false;
+  std::uint64_t last_t_us = 0;
+  for (;;) {  // one iteration per line; bounded by the file
+    const ReadStatus read = r.reader.next();
+    const unsigned long line = r.reader.line_number();
+    if (read == ReadStatus::end) break;
+    if (read == ReadStatus::read_error) {
+      return fail(path, line, "read error", "check that the file is readable");
+    }
+    if (read == ReadStatus::too_long) {
+      return fail(path, line, "line longer than 255 characters", "split or shorten it");
+    }
+    Record<Real> record{};
+    const LineStatus status = hhv::mcu::parse_line(r.reader.line(), record);
+    if (status == LineStatus::ignorable) continue;
+    if (status == LineStatus::header) {
+      if (header_seen) return fail(path, line, "second 'hhv-vector' header", "keep one, first");
+      header_seen = true;
+      continue;
+    }
+    if (status != LineStatus::record) {
+      return fail(path, line, hhv::mcu::describe(status), "fix this line (docs/mcu.md)");
+    }
+    if (!header_seen) {
+      return fail(path, line, "record before the 'hhv-vector 1' header",
+                  "start the file with the line 'hhv-vector 1'");
+    }
+    if (record.t_us < last_t_us) {
+      return fail(path, line, "time stamp goes backwards", "sort the records by time");
+    }
+    last_t_us = record.t_us;
+    if (const int failed = run_record(record, path, line); failed != 0) return failed;
+  }
+  platform::close_vector();
+  if (!header_seen) {
+    return fail(path, 0, "no 'hhv-vector 1' header", "is this a vector file? (docs/mcu.md)");
+  }
+  r.out.text("# end eval=").integer(r.counters.eval_records)
+      .text(" frame=").integer(r.counters.frame_records)
+      .text(" step=").integer(r.counters.step_records)
+      .text(" truncated_lines=").integer(r.out.truncated());
+  r.out.flush_out();
+  return 0;
+}
