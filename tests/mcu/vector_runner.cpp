@@ -9,7 +9,7 @@
 
 #include "line_reader.hpp"
 #include "line_writer.hpp"
-#include "road_load_workload.hpp"
+#include "model_workload.hpp"
 #include "runner_platform.hpp"
 #include "vector_record.hpp"
 
@@ -32,7 +32,7 @@ namespace platform = hhv::mcu::platform;
 
 /// The workload `eval` records run. Adding the controller workload means adding a second
 /// member for `frame`/`step` records in Runner below (see docs/mcu.md).
-using EvalWorkload = hhv::mcu::RoadLoadWorkload<Real>;
+using EvalWorkload = hhv::mcu::ModelWorkload<Real>;
 
 constexpr const char* kProgram = "hhv_vector_runner";
 
