@@ -14,6 +14,9 @@ gtest_discover_tests(hhv_unit_tests DISCOVERY_TIMEOUT 60
 # Host builds of the emulated-MCU vector runner (tests/mcu); its tests are pytest files.
 add_subdirectory(mcu)
 
+# Test tools: the CAN codec probe driven by tests/python/test_dbc_codec.py.
+add_subdirectory(tools)
+
 # Python tests (pytest) live in tests/python and tests/hil; each file is one CTest test.
 function(hhv_pytest name file)
   add_test(NAME ${name}
