@@ -1,0 +1,145 @@
+#!/usr/bin/env python3
+# Worst-case load of the HIL bus described by can_dbc/hhv.dbc (read with cantools), for the docs
+# and for the test that keeps it under 30 %. `busload.py [--dbc F] [--json] [--max-load PCT]`.
+"""Worst-case CAN bus load with bit stuffing.
+
+A classical CAN data frame with an 11-bit identifier and s data bytes has 34 + 8 s bits
+that bit stuffing applies to (SOF 1, identifier 11, RTR 1, IDE 1, r0 1, DLC 4, data 8 s,
+CRC 15) and 13 bits it does not (CRC delimiter 1, ACK slot and delimiter 2, end of frame 7,
+interframe space 3). In the worst case the first stuff bit comes after 5 bits and every
+further one after 4 more, so the longest frame is
+
+    C(s) = 47 + 8 s + floor((34 + 8 s - 1) / 4)   bits            (standard frame)
+
+which is the corrected formula of R. I. Davis, A. Burns, R. J. Bril, J. J. Lukkien,
+"Controller Area Network (CAN) schedulability analysis: Refuted, revisited and revised",
+Real-Time Systems 35(3):239-272, 2007, Section 3 (g = 34 for 11-bit identifiers; with
+g = 54 for 29-bit identifiers). For s = 8 it gives 135 bits, 270 us at 500 kbit/s.
+The load of a message is C(s) / (bit rate x period); the bus load is their sum.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+DEFAULT_DBC = HERE / "hhv.dbc"
+
+STUFFED_OVERHEAD_STANDARD_BITS = 34    # g: stuffable control bits of an 11-bit-ID frame
+STUFFED_OVERHEAD_EXTENDED_BITS = 54    # g for 29-bit IDs
+UNSTUFFED_TRAILER_BITS = 13            # CRC delimiter, ACK, EOF, interframe space
+
+
+def frame_bits_nominal(payload_bytes: int, extended: bool = False) -> int:
+    """Frame length without any stuff bits (interframe space included)."""
+    g = STUFFED_OVERHEAD_EXTENDED_BITS if extended else STUFFED_OVERHEAD_STANDARD_BITS
+    return g + 8 * payload_bytes + UNSTUFFED_TRAILER_BITS
+
+
+def frame_bits_worst_case(payload_bytes: int, extended: bool = False) -> int:
+    """Longest possible frame: Davis et al. 2007, C = g + 8s + 13 + floor((g + 8s - 1) / 4)."""
+    g = STUFFED_OVERHEAD_EXTENDED_BITS if extended else STUFFED_OVERHEAD_STANDARD_BITS
+    return g + 8 * payload_bytes + UNSTUFFED_TRAILER_BITS + (g + 8 * payload_bytes - 1) // 4
+
+
+@dataclass
+class MessageLoad:
+    name: str
+    frame_id: int
+    payload_bytes: int
+    period_ms: int
+    bits_nominal: int
+    bits_worst_case: int
+    frame_time_us: float      # worst case, at the bus bit rate
+    load_pct: float           # worst case
+
+
+@dataclass
+class BusLoad:
+    bitrate_bit_s: int
+    messages: list
+    total_bits_per_s: float
+    load_pct: float
+    nominal_load_pct: float
+
+
+class BusLoadError(Exception):
+    """The DBC lacks what the computation needs."""
+
+
+def compute(dbc_path: Path = DEFAULT_DBC) -> BusLoad:
+    """Reads the DBC with cantools and returns the worst-case load of all its cyclic messages."""
+    import cantools
+
+    try:
+        db = cantools.database.load_file(str(dbc_path), strict=True)
+    except FileNotFoundError:
+        raise BusLoadError(f"{dbc_path}: no such file; pass --dbc with the path to hhv.dbc")
+    except Exception as exc:
+        raise BusLoadError(f"{dbc_path}: cantools cannot load it strictly: {exc}")
+    attrs = db.dbc.attributes if db.dbc is not None else {}
+    if "Baudrate" not in attrs:
+        raise BusLoadError(f"{dbc_path}: no BA_ \"Baudrate\"; add BA_ \"Baudrate\" 500000;")
+    bitrate = int(attrs["Baudrate"].value)
+    loads = []
+    total_bits = 0.0
+    nominal_bits = 0.0
+    for m in sorted(db.messages, key=lambda m: m.frame_id):
+        if not m.cycle_time:
+            raise BusLoadError(f"{dbc_path}: {m.name} has no GenMsgCycleTime; the load needs a period")
+        worst = frame_bits_worst_case(m.length, m.is_extended_frame)
+        nominal = frame_bits_nominal(m.length, m.is_extended_frame)
+        per_s = 1000.0 / m.cycle_time
+        total_bits += worst * per_s
+        nominal_bits += nominal * per_s
+        loads.append(MessageLoad(m.name, m.frame_id, m.length, int(m.cycle_time), nominal, worst,
+                                 worst * 1e6 / bitrate, 100.0 * worst * per_s / bitrate))
+    return BusLoad(bitrate, loads, total_bits, 100.0 * total_bits / bitrate,
+                   100.0 * nominal_bits / bitrate)
+
+
+def markdown_table(load: BusLoad) -> str:
+    """The bus-load table as Markdown (used by dbc2md.py for docs/can-contract.md)."""
+    rows = ["| ID | Message | Bytes | Period (ms) | Bits, no stuffing | Bits, worst case "
+            "| Frame time (us) | Load (%) |",
+            "|---|---|---|---|---|---|---|---|"]
+    for m in load.messages:
+        rows.append(f"| 0x{m.frame_id:03X} | {m.name} | {m.payload_bytes} | {m.period_ms} | "
+                    f"{m.bits_nominal} | {m.bits_worst_case} | {m.frame_time_us:.0f} | "
+                    f"{m.load_pct:.2f} |")
+    rows.append(f"| | **all {len(load.messages)} messages** | | | | | | "
+                f"**{load.load_pct:.2f}** |")
+    return "\n".join(rows)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description="Worst-case bus load of the HIL-bus DBC.")
+    ap.add_argument("--dbc", type=Path, default=DEFAULT_DBC, help="DBC (default: can_dbc/hhv.dbc)")
+    ap.add_argument("--json", action="store_true", help="print the result as JSON")
+    ap.add_argument("--max-load", type=float, default=None, metavar="PCT",
+                    help="exit 1 if the worst-case load is PCT %% or more")
+    args = ap.parse_args(argv)
+    try:
+        load = compute(args.dbc)
+    except BusLoadError as exc:
+        print(f"busload: {exc}", file=sys.stderr)
+        return 2
+    if args.json:
+        out = asdict(load)
+        print(json.dumps(out, indent=2))
+    else:
+        print(markdown_table(load))
+        print(f"\nworst-case load {load.load_pct:.2f} % of {load.bitrate_bit_s} bit/s "
+              f"({load.nominal_load_pct:.2f} % without stuff bits)")
+    if args.max_load is not None and load.load_pct >= args.max_load:
+        print(f"busload: worst-case load {load.load_pct:.2f} % is not below {args.max_load} %; "
+              f"lengthen periods or merge messages in {args.dbc}", file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,360 @@
+// Unit tests of the generated CAN codec (messages.hpp) and of the E2E layer (crc8.hpp, e2e.hpp):
+// every failure status, rounding and range edges, counter sequence checks and the 15 -> 0 wrap.
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <initializer_list>
+#include <limits>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "hhv/can/crc8.hpp"
+#include "hhv/can/e2e.hpp"
+#include "hhv/can/messages.hpp"
+
+namespace {
+
+using hhv::can::E2eReceiverState;
+using hhv::can::E2eStatus;
+using hhv::can::Frame;
+using hhv::can::Status;
+namespace e2e = hhv::can::e2e;
+
+/// Bit-by-bit CRC-8/SAE-J1850, written from the catalogue definition independently of the
+/// table-driven implementation under test.
+std::uint8_t reference_crc8(const std::uint8_t* bytes, std::size_t size) {
+  unsigned reg = 0xFF;
+  for (std::size_t i = 0; i < size; ++i) {
+    for (int bit = 7; bit >= 0; --bit) {
+      const unsigned in = (bytes[i] >> bit) & 1U;
+      const unsigned top = (reg >> 7) & 1U;
+      reg = (reg << 1) & 0xFFU;
+      if ((top ^ in) != 0U) reg ^= 0x1DU;
+    }
+  }
+  return static_cast<std::uint8_t>(reg ^ 0xFFU);
+}
+
+Frame frame_of(std::uint32_t id, std::initializer_list<std::uint8_t> bytes) {
+  Frame f{};
+  f.id = id;
+  for (auto b : bytes) f.data[f.dlc++] = b;
+  return f;
+}
+
+hhv::can::PlantWheel<double> some_wheel(std::uint8_t counter) {
+  hhv::can::PlantWheel<double> w{};
+  w.rear_wheel_speed_rad_s = 42.42;
+  w.vehicle_speed_m_s = 12.94;
+  w.alive_counter = counter;
+  return w;
+}
+
+TEST(Crc8SaeJ1850, GivesTheCatalogueCheckValue) {
+  const std::uint8_t ascii[] = {'1', '2', '3', '4', '5', '6', '7', '8', '9'};
+  EXPECT_EQ(hhv::can::crc8_sae_j1850(ascii, sizeof ascii), 0x4B);
+  EXPECT_EQ(reference_crc8(ascii, sizeof ascii), 0x4B);
+}
+
+TEST(Crc8SaeJ1850, TableMatchesBitwiseDefinitionOnRandomData) {
+  std::mt19937 rng(20110501);
+  std::uniform_int_distribution<int> byte(0, 255);
+  std::uniform_int_distribution<int> length(0, 16);
+  for (int trial = 0; trial < 2000; ++trial) {
+    std::uint8_t data[16];
+    const auto n = static_cast<std::size_t>(length(rng));
+    for (std::size_t i = 0; i < n; ++i) data[i] = static_cast<std::uint8_t>(byte(rng));
+    ASSERT_EQ(hhv::can::crc8_sae_j1850(data, n), reference_crc8(data, n)) << "trial " << trial;
+  }
+}
+
+TEST(E2eProtect, WritesCounterNibbleAndCrcOverDataIdAndBytes1To7) {
+  Frame f = frame_of(0x100, {0x00, 0xA0, 1, 2, 3, 4, 5, 6});
+  ASSERT_EQ(e2e::protect(f, 0x1234, 9), E2eStatus::ok);
+  EXPECT_EQ(f.data[1], 0xA9) << "the high nibble of byte 1 belongs to the message";
+  const std::uint8_t covered[] = {0x34, 0x12, 0xA9, 1, 2, 3, 4, 5, 6};
+  EXPECT_EQ(f.data[0], reference_crc8(covered, sizeof covered));
+}
+
+TEST(E2eProtect, RejectsWrongDlcAndCounterAbove15WithoutTouchingTheFrame) {
+  Frame short_frame = frame_of(0x100, {0, 0, 0, 0, 0, 0, 0});
+  const Frame before = short_frame;
+  EXPECT_EQ(e2e::protect(short_frame, 0x1102, 1), E2eStatus::wrong_dlc);
+  EXPECT_EQ(0, std::memcmp(before.data, short_frame.data, 8));
+  Frame f = frame_of(0x100, {0, 0, 0, 0, 0, 0, 0, 0});
+  EXPECT_EQ(e2e::protect(f, 0x1102, 16), E2eStatus::bad_counter);
+  EXPECT_EQ(f.data[0], 0);
+  EXPECT_EQ(f.data[1], 0);
+}
+
+class E2eCheckTest : public ::testing::Test {
+ protected:
+  Frame protected_frame(std::uint8_t counter) {
+    Frame f = frame_of(0x100, {0, 0, 10, 20, 30, 40, 50, 60});
+    EXPECT_EQ(e2e::protect(f, kDataId, counter), E2eStatus::ok);
+    return f;
+  }
+  static constexpr std::uint16_t kDataId = 0x1102;
+  E2eReceiverState state{};
+};
+
+TEST_F(E2eCheckTest, FirstFrameIsInitialThenConsecutiveFramesAreOk) {
+  EXPECT_EQ(e2e::check(protected_frame(4), kDataId, state).status, E2eStatus::initial);
+  EXPECT_EQ(e2e::check(protected_frame(5), kDataId, state).status, E2eStatus::ok);
+  EXPECT_EQ(e2e::check(protected_frame(6), kDataId, state).status, E2eStatus::ok);
+  EXPECT_EQ(state.accepted_frames, 3U);
+  EXPECT_EQ(state.last_counter, 6);
+}
+
+TEST_F(E2eCheckTest, BadCrcIsRejectedAndDoesNotMoveTheSequence) {
+  ASSERT_EQ(e2e::check(protected_frame(0), kDataId, state).status, E2eStatus::initial);
+  Frame corrupted = protected_frame(1);
+  corrupted.data[5] ^= 0x10;  // one flipped payload bit
+  EXPECT_EQ(e2e::check(corrupted, kDataId, state).status, E2eStatus::crc_mismatch);
+  Frame bad_crc = protected_frame(1);
+  bad_crc.data[0] ^= 0x01;  // a flipped CRC bit
+  EXPECT_EQ(e2e::check(bad_crc, kDataId, state).status, E2eStatus::crc_mismatch);
+  EXPECT_EQ(state.crc_errors, 2U);
+  EXPECT_EQ(state.last_counter, 0) << "a rejected frame must not become the reference";
+  EXPECT_EQ(e2e::check(protected_frame(1), kDataId, state).status, E2eStatus::ok);
+}
+
+TEST_F(E2eCheckTest, WrongDataIdIsACrcMismatch) {
+  Frame f = protected_frame(3);
+  EXPECT_EQ(e2e::check(f, kDataId + 1, state).status, E2eStatus::crc_mismatch);
+}
+
+TEST_F(E2eCheckTest, RepeatedCounterIsReported) {
+  ASSERT_EQ(e2e::check(protected_frame(7), kDataId, state).status, E2eStatus::initial);
+  const auto result = e2e::check(protected_frame(7), kDataId, state);
+  EXPECT_EQ(result.status, E2eStatus::repeated);
+  EXPECT_EQ(result.lost_frames, 0);
+  EXPECT_EQ(state.repeated_frames, 1U);
+}
+
+TEST_F(E2eCheckTest, SkippedCounterReportsHowManyFramesWereLost) {
+  ASSERT_EQ(e2e::check(protected_frame(2), kDataId, state).status, E2eStatus::initial);
+  const auto jump = e2e::check(protected_frame(5), kDataId, state);  // 3 and 4 missing
+  EXPECT_EQ(jump.status, E2eStatus::skipped);
+  EXPECT_EQ(jump.lost_frames, 2);
+  const auto wrap_jump = e2e::check(protected_frame(1), kDataId, state);  // 6..15, 0 missing
+  EXPECT_EQ(wrap_jump.status, E2eStatus::skipped);
+  EXPECT_EQ(wrap_jump.lost_frames, 11);
+  EXPECT_EQ(state.skip_events, 2U);
+  EXPECT_EQ(state.lost_frames, 13U);
+  EXPECT_EQ(e2e::check(protected_frame(2), kDataId, state).status, E2eStatus::ok)
+      << "the stream resynchronises on the frame after a jump";
+}
+
+TEST_F(E2eCheckTest, WrongDlcIsReportedBeforeTheCrc) {
+  Frame f = protected_frame(0);
+  f.dlc = 7;
+  EXPECT_EQ(e2e::check(f, kDataId, state).status, E2eStatus::wrong_dlc);
+  EXPECT_EQ(state.dlc_errors, 1U);
+  EXPECT_FALSE(state.has_counter);
+}
+
+TEST_F(E2eCheckTest, CounterWrapsFrom15To0) {
+  EXPECT_EQ(e2e::next_counter(15), 0);
+  EXPECT_EQ(e2e::next_counter(3), 4);
+  std::uint8_t counter = 13;
+  ASSERT_EQ(e2e::check(protected_frame(counter), kDataId, state).status, E2eStatus::initial);
+  for (int i = 0; i < 40; ++i) {  // 13, 14, 15, 0, 1, ... across two wraps
+    counter = e2e::next_counter(counter);
+    ASSERT_EQ(e2e::check(protected_frame(counter), kDataId, state).status, E2eStatus::ok)
+        << "counter " << int(counter);
+  }
+  EXPECT_EQ(state.skip_events + state.repeated_frames, 0U);
+}
+
+TEST_F(E2eCheckTest, ResetMakesTheNextFrameInitialAndKeepsFaultCounters) {
+  ASSERT_EQ(e2e::check(protected_frame(0), kDataId, state).status, E2eStatus::initial);
+  ASSERT_EQ(e2e::check(protected_frame(0), kDataId, state).status, E2eStatus::repeated);
+  e2e::reset(state);
+  EXPECT_EQ(e2e::check(protected_frame(9), kDataId, state).status, E2eStatus::initial);
+  EXPECT_EQ(state.repeated_frames, 1U);
+}
+
+TEST(E2eFaultCounters, SaturateInsteadOfWrapping) {
+  std::uint32_t counter = 0xFFFFFFFEU;
+  e2e::count_up(counter);
+  e2e::count_up(counter);
+  e2e::count_up(counter, 7);
+  EXPECT_EQ(counter, 0xFFFFFFFFU);
+}
+
+TEST(Codec, RoundTripsEveryMessageWithItsDefaults) {
+  for (const auto& info : hhv::can::kMessages) {
+    hhv::can::visit_message_type<double>(info.id, [&](auto msg) {
+      Frame f{};
+      ASSERT_EQ(hhv::can::encode(msg, f), Status::ok) << info.name;
+      EXPECT_EQ(f.id, info.id);
+      EXPECT_EQ(f.dlc, 8);
+      E2eReceiverState state{};
+      EXPECT_EQ(e2e::check(f, info.e2e_data_id, state).status, E2eStatus::initial) << info.name;
+      decltype(msg) back{};
+      EXPECT_EQ(hhv::can::decode(f, back), Status::ok) << info.name;
+    });
+  }
+}
+
+TEST(Codec, RoundsToTheNearestRawValue) {
+  hhv::can::EcuCommand<double> cmd{};
+  Frame f{};
+  cmd.cmd_motor_displacement = 0.00006;  // 0.6 LSB -> raw 1
+  ASSERT_EQ(hhv::can::encode(cmd, f), Status::ok);
+  EXPECT_EQ(hhv::can::get_bits_le(f.data, 16, 16), 1U);
+  cmd.cmd_motor_displacement = -0.00014;  // -1.4 LSB -> raw -1
+  ASSERT_EQ(hhv::can::encode(cmd, f), Status::ok);
+  EXPECT_EQ(hhv::can::sign_extend(hhv::can::get_bits_le(f.data, 16, 16), 16), -1);
+  hhv::can::EcuCommand<double> back{};
+  ASSERT_EQ(hhv::can::decode(f, back), Status::ok);
+  EXPECT_NEAR(back.cmd_motor_displacement, -0.0001, 1e-12);
+}
+
+TEST(Codec, EncodeRejectsOutOfRangeValuesAndLeavesTheFrameAlone) {
+  auto w = some_wheel(1);
+  Frame f = frame_of(0x7FF, {1, 2, 3, 4, 5, 6, 7, 8});
+  const Frame before = f;
+  w.vehicle_speed_m_s = 60.006;  // 0.6 LSB above the DBC maximum of 60 m/s
+  EXPECT_EQ(hhv::can::encode(w, f), Status::out_of_range);
+  EXPECT_EQ(f.id, before.id);
+  EXPECT_EQ(0, std::memcmp(before.data, f.data, 8));
+  w.vehicle_speed_m_s = 60.004;  // rounds to exactly the maximum
+  EXPECT_EQ(hhv::can::encode(w, f), Status::ok);
+  w.vehicle_speed_m_s = -5.01;
+  EXPECT_EQ(hhv::can::encode(w, f), Status::out_of_range);
+  w = some_wheel(16);  // alive counter is 4 bits
+  EXPECT_EQ(hhv::can::encode(w, f), Status::out_of_range);
+  hhv::can::PlantEngine<double> engine{};
+  engine.engine_gear = 6;  // 5-speed box
+  EXPECT_EQ(hhv::can::encode(engine, f), Status::out_of_range);
+  hhv::can::EcuStatus<double> status{};
+  status.ecu_state = static_cast<hhv::can::EcuState>(9);  // not in the VAL_ table
+  EXPECT_EQ(hhv::can::encode(status, f), Status::out_of_range);
+  hhv::can::PlantDemand<double> demand{};
+  demand.wheel_torque_demand_nm = 1e300;  // must not reach the integer cast
+  EXPECT_EQ(hhv::can::encode(demand, f), Status::out_of_range);
+}
+
+template <typename Real>
+void expect_not_finite_rejected() {
+  const Real specials[] = {std::numeric_limits<Real>::quiet_NaN(),
+                           std::numeric_limits<Real>::infinity(),
+                           -std::numeric_limits<Real>::infinity()};
+  for (Real bad : specials) {
+    Frame f{};
+    hhv::can::PlantCvt<Real> cvt{};
+    cvt.cvt_pressure_bar = bad;
+    EXPECT_EQ(hhv::can::encode(cvt, f), Status::not_finite);
+    hhv::can::EcuCommand<Real> cmd{};
+    cmd.cmd_motor_displacement = bad;
+    EXPECT_EQ(hhv::can::encode(cmd, f), Status::not_finite);
+    EXPECT_EQ(f.dlc, 0) << "frame written despite a non-finite value";
+  }
+}
+
+TEST(Codec, EncodeRejectsNanAndInfinityForFloatAndDouble) {
+  expect_not_finite_rejected<double>();
+  expect_not_finite_rejected<float>();
+}
+
+TEST(Codec, DecodeChecksIdDlcCrcAndRange) {
+  Frame f{};
+  ASSERT_EQ(hhv::can::encode(some_wheel(3), f), Status::ok);
+  hhv::can::PlantWheel<double> out{};
+  out.vehicle_speed_m_s = -1.0;  // sentinel: must survive every failed decode
+
+  Frame wrong_id = f;
+  wrong_id.id = hhv::can::ids::kPlantDemand;
+  EXPECT_EQ(hhv::can::decode(wrong_id, out), Status::wrong_id);
+
+  Frame wrong_dlc = f;
+  wrong_dlc.dlc = 6;
+  EXPECT_EQ(hhv::can::decode(wrong_dlc, out), Status::wrong_dlc);
+
+  Frame bad_crc = f;
+  bad_crc.data[3] ^= 0x80;
+  EXPECT_EQ(hhv::can::decode(bad_crc, out), Status::crc_mismatch);
+
+  Frame too_fast = f;  // 250 rad/s > 200 rad/s maximum, with a valid CRC
+  hhv::can::put_bits_le(too_fast.data, 16, 16, 25000);
+  ASSERT_EQ(e2e::protect(too_fast, hhv::can::data_ids::kPlantWheel, 3), E2eStatus::ok);
+  EXPECT_EQ(hhv::can::decode(too_fast, out), Status::out_of_range);
+  EXPECT_EQ(out.vehicle_speed_m_s, -1.0);
+
+  ASSERT_EQ(hhv::can::decode(f, out), Status::ok);
+  EXPECT_NEAR(out.rear_wheel_speed_rad_s, 42.42, 0.005);
+  EXPECT_NEAR(out.vehicle_speed_m_s, 12.94, 0.005);
+  EXPECT_EQ(out.alive_counter, 3);
+}
+
+TEST(Codec, DecodeRejectsAnUndefinedEnumValue) {
+  hhv::can::EcuStatus<double> st{};
+  Frame f{};
+  ASSERT_EQ(hhv::can::encode(st, f), Status::ok);
+  hhv::can::put_bits_le(f.data, 41, 4, 7);  // InactiveReason 7 is not in the VAL_ table
+  ASSERT_EQ(e2e::protect(f, hhv::can::data_ids::kEcuStatus, 0), E2eStatus::ok);
+  EXPECT_EQ(hhv::can::decode(f, st), Status::out_of_range);
+}
+
+TEST(Codec, StatusFaultBitsLandOnTheirOwnBits) {
+  hhv::can::EcuStatus<float> st{};
+  st.flt_demand_crc = true;
+  Frame f{};
+  ASSERT_EQ(hhv::can::encode(st, f), Status::ok);
+  EXPECT_EQ(hhv::can::get_bits_le(f.data, 16, 25), std::uint64_t{1} << (2 * 5 + 1))
+      << "input 2 (PLANT_DEMAND) x check 1 (crc)";
+  hhv::can::EcuStatus<float> back{};
+  ASSERT_EQ(hhv::can::decode(f, back), Status::ok);
+  EXPECT_TRUE(back.flt_demand_crc);
+  EXPECT_FALSE(back.flt_demand_counter);
+}
+
+TEST(Codec, FloatAndDoubleEncodeWithinOneLsbOfEachOther) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> torque(-4000.0, 4000.0);
+  for (int i = 0; i < 500; ++i) {
+    const double t = torque(rng);
+    hhv::can::PlantDemand<double> d{};
+    hhv::can::PlantDemand<float> s{};
+    d.wheel_torque_demand_nm = t;
+    s.wheel_torque_demand_nm = static_cast<float>(t);
+    Frame fd{}, fs{};
+    ASSERT_EQ(hhv::can::encode(d, fd), Status::ok);
+    ASSERT_EQ(hhv::can::encode(s, fs), Status::ok);
+    const auto rd = hhv::can::sign_extend(hhv::can::get_bits_le(fd.data, 16, 24), 24);
+    const auto rs = hhv::can::sign_extend(hhv::can::get_bits_le(fs.data, 16, 24), 24);
+    ASSERT_LE(std::llabs(rd - rs), 1) << t;
+  }
+}
+
+TEST(Codec, E2eCheckOnEncodedFramesFollowsTheAliveCounter) {
+  E2eReceiverState state{};
+  std::uint8_t counter = 14;
+  Frame f{};
+  ASSERT_EQ(hhv::can::encode(some_wheel(counter), f), Status::ok);
+  ASSERT_EQ(e2e::check(f, hhv::can::data_ids::kPlantWheel, state).status, E2eStatus::initial);
+  counter = e2e::next_counter(counter);
+  ASSERT_EQ(hhv::can::encode(some_wheel(counter), f), Status::ok);  // 15
+  EXPECT_EQ(e2e::check(f, hhv::can::data_ids::kPlantWheel, state).status, E2eStatus::ok);
+  counter = e2e::next_counter(counter);
+  ASSERT_EQ(hhv::can::encode(some_wheel(counter), f), Status::ok);  // 0
+  EXPECT_EQ(e2e::check(f, hhv::can::data_ids::kPlantWheel, state).status, E2eStatus::ok);
+  EXPECT_EQ(e2e::counter_of(f), 0);
+}
+
+TEST(Codec, LooksMessagesUpByIdAndName) {
+  const auto* wheel = hhv::can::message_by_id(0x100);
+  ASSERT_NE(wheel, nullptr);
+  EXPECT_STREQ(wheel->name, "PLANT_WHEEL");
+  EXPECT_EQ(hhv::can::message_by_id(0x140), nullptr) << "0x140 is reserved, not defined";
+  ASSERT_NE(hhv::can::message_by_name("ECU_STATUS"), nullptr);
+  EXPECT_EQ(hhv::can::message_by_name("ECU_STATUS")->id, 0x190U);
+  EXPECT_EQ(hhv::can::message_by_name("ECU_STAT"), nullptr);
+  EXPECT_EQ(hhv::can::message_by_name(nullptr), nullptr);
+  EXPECT_EQ(hhv::can::visit_message_type<double>(0x7FF, [](auto) {}), Status::unknown_id);
+}
+
+}  // namespace
