@@ -1,0 +1,67 @@
+#!/bin/busybox sh
+# PID 1 of the tools/vcan-vm guest: loads the CAN and 9p modules, makes vcan0/vcan1, mounts the
+# host's root over 9p and runs the caller's command chrooted there, reporting back on the share.
+#
+# Contract with tools/vcan-vm (the host side):
+#   /hhv/modules.order   module files (under /hhv/modules/) in dependency order, one a line
+#   /hhv/run-dir         absolute host path of the run directory (appended per run as a 2nd cpio)
+#   <run-dir>/run.sh     sh script that sets the environment, cd's and execs the command
+#   <run-dir>/stdout, <run-dir>/stderr   written by the command, streamed live by the host
+#   <run-dir>/ready      guest uptime (s) when the command starts (boot-to-command time)
+#   <run-dir>/status     the command's exit status (0..255), written when it ends
+# Errors before the share is mounted are printed on the console as "vcan-vm-init: error: ...".
+
+/bin/busybox mkdir -p /bin /proc /sys /dev /host
+/bin/busybox --install -s /bin
+export PATH=/bin
+
+say() { echo "vcan-vm-init: $*"; }
+die() {
+  say "error: $*"
+  [ -n "$share" ] && echo "$*" > "$share/init-error" 2>/dev/null
+  sync
+  poweroff -f
+  sleep 5
+  exit 1
+}
+
+mount -t proc proc /proc
+mount -t sysfs sysfs /sys
+mount -t devtmpfs devtmpfs /dev
+say "kernel $(uname -r), uptime $(cut -d' ' -f1 /proc/uptime) s"
+
+while read -r mod; do
+  [ -n "$mod" ] || continue
+  insmod "/hhv/modules/$mod" || die "insmod $mod failed (see the kernel log with --verbose)"
+done < /hhv/modules.order
+
+ip link set up dev lo
+for ifc in vcan0 vcan1; do
+  ip link add dev "$ifc" type vcan || die "ip link add dev $ifc type vcan failed"
+  ip link set up dev "$ifc" || die "ip link set up dev $ifc failed"
+done
+hostname vcan-vm
+
+mount -t 9p -o trans=virtio,version=9p2000.L,msize=512000,access=any hostroot /host \
+  || die "cannot mount the host root over 9p (mount_tag hostroot)"
+run_dir=$(cat /hhv/run-dir) || die "no /hhv/run-dir in the initramfs"
+share="/host$run_dir"
+[ -f "$share/run.sh" ] || die "no run.sh in $run_dir on the host share"
+
+# The command sees the host's files but the guest's kernel: its own proc, sys and dev.
+mount -t proc proc /host/proc || die "cannot mount proc in the host root"
+mount -t sysfs sysfs /host/sys || die "cannot mount sysfs in the host root"
+mount -t devtmpfs devtmpfs /host/dev || die "cannot mount devtmpfs in the host root"
+mkdir -p /host/dev/pts /host/dev/shm
+mount -t devpts -o newinstance,ptmxmode=0666 devpts /host/dev/pts
+mount -t tmpfs -o mode=1777 tmpfs /host/dev/shm
+
+cut -d' ' -f1 /proc/uptime > "$share/ready"
+say "running the command (uptime $(cat "$share/ready") s)"
+env -i chroot /host /bin/sh "$run_dir/run.sh" < /dev/null > "$share/stdout" 2> "$share/stderr"
+rc=$?
+echo "$rc" > "$share/status.tmp" && mv "$share/status.tmp" "$share/status"
+say "command exited with status $rc"
+sync
+poweroff -f
+sleep 5
