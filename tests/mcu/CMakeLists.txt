@@ -18,3 +18,13 @@ foreach(real float double)
   hhv_warnings(${target})
   hhv_firmware_flags(${target})
 endforeach()
+
+# Unit tests of the runner's text layer (hex floats, numbers, frames, records) against glibc.
+find_package(GTest REQUIRED)
+include(GoogleTest)
+add_executable(hhv_mcu_text_tests ${CMAKE_CURRENT_SOURCE_DIR}/test_runner_text.cpp)
+target_compile_features(hhv_mcu_text_tests PRIVATE cxx_std_17)
+target_include_directories(hhv_mcu_text_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(hhv_mcu_text_tests PRIVATE hhv::firmware GTest::gtest_main)
+hhv_warnings(hhv_mcu_text_tests)
+gtest_discover_tests(hhv_mcu_text_tests DISCOVERY_TIMEOUT 60 TEST_PREFIX mcu.)

@@ -58,6 +58,9 @@ class LineWriter {
   /// Lines that lost characters because they were longer than kCapacity (only grows).
   std::uint32_t truncated() const noexcept { return truncated_; }
 
+  /// Lines the platform did not write out in full (only grows).
+  std::uint32_t lost() const noexcept { return lost_; }
+
  private:
   void put(char c) noexcept {
     if (length_ < kCapacity) {
@@ -70,11 +73,9 @@ class LineWriter {
   void flush(bool to_err) noexcept {
     if (overflowed_) ++truncated_;
     buffer_[length_++] = '\n';
-    if (to_err) {
-      platform::write_err(buffer_, length_);
-    } else {
-      platform::write_out(buffer_, length_);
-    }
+    const bool written = to_err ? platform::write_err(buffer_, length_)
+                                : platform::write_out(buffer_, length_);
+    if (!written) ++lost_;
     length_ = 0;
     overflowed_ = false;
   }
@@ -82,6 +83,7 @@ class LineWriter {
   char buffer_[kCapacity + 1] = {};
   std::size_t length_ = 0;
   std::uint32_t truncated_ = 0;
+  std::uint32_t lost_ = 0;
   bool overflowed_ = false;
 };
 

@@ -22,7 +22,9 @@ class ModelWorkload {
   ModelWorkload() noexcept : bsfc_(hhv::model::scaled_bsfc_polynomial(calibration_)) {}
 
   /// objFun at the record's point. Costs one model evaluation (4 exp/sqrt pairs, ~80 flops).
-  hhv::model::Evaluation<Real> evaluate(const Record<Real>& record) const noexcept {
+  /// Kept out of line so the image's disassembly shows the model's own code (the tests check
+  /// it uses the FPU and no double-precision helpers).
+  [[gnu::noinline]] hhv::model::Evaluation<Real> evaluate(const Record<Real>& record) const noexcept {
     return hhv::model::evaluate(calibration_, bsfc_, record.vehicle_speed_m_s,
                                 record.vehicle_accel_m_s2, record.motor_displacement_ratio);
   }

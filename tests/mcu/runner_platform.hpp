@@ -19,11 +19,13 @@ long read_vector(char* buffer, std::size_t capacity) noexcept;
 /// Closes the vector file (no-op when none is open). Costs one system call.
 void close_vector() noexcept;
 
-/// Writes `length` bytes of result text to standard output. Costs one system call.
-void write_out(const char* text, std::size_t length) noexcept;
+/// Writes `length` bytes of result text to standard output. Returns false when the host did
+/// not take all of them (QEMU drops semihosting output to a non-blocking stdout, see
+/// docs/mcu.md). Costs one system call.
+bool write_out(const char* text, std::size_t length) noexcept;
 
-/// Writes `length` bytes of diagnostic text to standard error. Costs one system call.
-void write_err(const char* text, std::size_t length) noexcept;
+/// Writes `length` bytes of diagnostic text to standard error. Returns false as write_out.
+bool write_err(const char* text, std::size_t length) noexcept;
 
 /// Starts the cycle counter (MCU: SysTick on the core clock, host: steady_clock). Returns
 /// false when the machine has none. Costs a few register writes.

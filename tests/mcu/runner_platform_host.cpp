@@ -29,13 +29,13 @@ void close_vector() noexcept {
   g_vector = nullptr;
 }
 
-void write_out(const char* text, std::size_t length) noexcept {
-  std::fwrite(text, 1, length, stdout);
+bool write_out(const char* text, std::size_t length) noexcept {
+  return std::fwrite(text, 1, length, stdout) == length;
 }
 
-void write_err(const char* text, std::size_t length) noexcept {
+bool write_err(const char* text, std::size_t length) noexcept {
   std::fflush(stdout);
-  std::fwrite(text, 1, length, stderr);
+  return std::fwrite(text, 1, length, stderr) == length;
 }
 
 bool start_cycle_counter() noexcept {

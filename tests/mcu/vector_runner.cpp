@@ -3,7 +3,8 @@
 //
 // Usage: hhv_vector_runner VECTOR [--cycles]
 // Real is HHV_RUNNER_REAL (float on the MCU and in build/bin/hhv_vector_runner, double in
-// build/bin/hhv_vector_runner_double). Exit status: 0 done, 2 bad usage or bad vector.
+// build/bin/hhv_vector_runner_double). Exit status: 0 done, 2 bad usage or bad vector,
+// 3 output lost (the host did not take every line written).
 #include <cstdint>
 #include <cstring>
 
@@ -166,5 +167,10 @@ int main(int argc, char** argv) {
       .text(" step=").integer(r.counters.step_records)
       .text(" truncated_lines=").integer(r.out.truncated());
   r.out.flush_out();
+  if (r.out.lost() != 0U) {
+    fail("output", 0, "the host did not take every output line (lines lost)",
+         "under QEMU -nographic add '-serial null -monitor none' (docs/mcu.md)");
+    return 3;
+  }
   return 0;
 }

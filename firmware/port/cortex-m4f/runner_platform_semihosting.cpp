@@ -22,12 +22,13 @@ std::uintptr_t open_file(const char* path, std::uintptr_t mode) noexcept {
 }
 
 /// SYS_WRITE of `length` bytes to `*handle`, opening ":tt" in `mode` the first time.
-void write_console(std::uintptr_t* handle, std::uintptr_t mode, const char* text,
+/// Returns true when the host took every byte (SYS_WRITE returns the count not written).
+bool write_console(std::uintptr_t* handle, std::uintptr_t mode, const char* text,
                    std::size_t length) noexcept {
   if (*handle == kNoHandle) *handle = open_file(":tt", mode);
-  if (*handle == kNoHandle) return;
+  if (*handle == kNoHandle) return false;
   std::uintptr_t block[3] = {*handle, reinterpret_cast<std::uintptr_t>(text), length};
-  hhv_semihosting_call(HHV_SYS_WRITE, reinterpret_cast<std::uintptr_t>(block));
+  return hhv_semihosting_call(HHV_SYS_WRITE, reinterpret_cast<std::uintptr_t>(block)) == 0U;
 }
 
 // SysTick registers (Armv7-M ARM, B3.3).
@@ -60,12 +61,12 @@ void close_vector() noexcept {
   g_vector = kNoHandle;
 }
 
-void write_out(const char* text, std::size_t length) noexcept {
-  write_console(&g_stdout, HHV_SEMIHOSTING_MODE_W, text, length);
+bool write_out(const char* text, std::size_t length) noexcept {
+  return write_console(&g_stdout, HHV_SEMIHOSTING_MODE_W, text, length);
 }
 
-void write_err(const char* text, std::size_t length) noexcept {
-  write_console(&g_stderr, HHV_SEMIHOSTING_MODE_A, text, length);
+bool write_err(const char* text, std::size_t length) noexcept {
+  return write_console(&g_stderr, HHV_SEMIHOSTING_MODE_A, text, length);
 }
 
 bool start_cycle_counter() noexcept {

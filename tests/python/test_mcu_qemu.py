@@ -1,0 +1,363 @@
+# The emulated-MCU harness: the Cortex-M4F image replays vectors under QEMU mps2-an386 and
+# must agree with the host build of the same runner; its symbols must show no heap, no EH.
+"""Tests of the Cortex-M4F image (build-m4f/bin/hhv_vector_runner.elf) under QEMU.
+
+Tolerances (docs/mcu.md, "How the MCU is checked"): MCU float vs host float, relative 1e-4 on
+every output (what remains is newlib vs glibc libm rounding; measured worst 2e-5, on h);
+host float vs host double, relative 1e-3 (float is good enough for the ECU; measured worst
+1.1e-3 on g1 at an absolute 0.03 N·m, hence the absolute floors). Constraint signs must agree
+wherever |g| exceeds the absolute floor.
+"""
+import math
+import os
+import pathlib
+import shutil
+import subprocess
+import sys
+
+import pytest
+
+SOURCE = pathlib.Path(os.environ.get("HHV_SOURCE_DIR", pathlib.Path(__file__).resolve().parents[2]))
+BIN = pathlib.Path(os.environ.get("HHV_BIN", SOURCE / "build" / "bin"))
+M4F_BUILD = pathlib.Path(os.environ.get("HHV_M4F_BUILD", SOURCE / "build-m4f"))
+SHARED = pathlib.Path(os.environ.get("HHV_SHARED_DIR", SOURCE.parent / "shared"))
+IMAGE = M4F_BUILD / "bin" / "hhv_vector_runner.elf"
+HOST_FLOAT = BIN / "hhv_vector_runner"
+HOST_DOUBLE = BIN / "hhv_vector_runner_double"
+NYCC = SHARED / "cycles" / "nycccol.txt"
+QEMU = "qemu-system-arm"
+QEMU_TIMEOUT_S = 120
+
+sys.path.insert(0, str(SOURCE / "tests" / "mcu"))
+import make_vector  # noqa: E402  (tests/mcu/make_vector.py)
+
+# field -> (relative, absolute) tolerance; |x - y| <= rel * max(|x|, |y|) + abs.
+MCU_VS_HOST = {
+    "overall_efficiency": (1e-4, 1e-7), "drivetrain_efficiency": (1e-4, 1e-7),
+    "engine_efficiency": (1e-4, 1e-7), "fuel_economy_mpg": (1e-4, 1e-4),
+    "engine_speed_rad_s": (1e-4, 1e-4), "engine_torque_Nm": (1e-4, 1e-4),
+    "g": (1e-4, 1e-3), "h": (1e-4, 1e-5),
+}
+FLOAT_VS_DOUBLE = {
+    "overall_efficiency": (1e-3, 1e-5), "drivetrain_efficiency": (1e-3, 1e-5),
+    "engine_efficiency": (1e-3, 1e-5), "fuel_economy_mpg": (1e-3, 1e-3),
+    "engine_speed_rad_s": (1e-3, 1e-3), "engine_torque_Nm": (1e-3, 1e-3),
+    "g": (1e-3, 1e-1), "h": (1e-3, 1e-4),
+}
+
+
+def need_image():
+    if not IMAGE.exists():
+        pytest.skip(f"{IMAGE} is missing: build it with "
+                    "'cmake --preset cortex-m4f && cmake --build --preset cortex-m4f'")
+    if shutil.which(QEMU) is None:
+        pytest.skip(f"{QEMU} is not installed (Debian package qemu-system-arm; tools/setup.sh)")
+
+
+def need_host():
+    for runner in (HOST_FLOAT, HOST_DOUBLE):
+        if not runner.exists():
+            pytest.fail(f"{runner} is missing: build the default preset "
+                        "(cmake --build --preset default)")
+
+
+def qemu_command(vector_name, *args, icount=False, stdio_chardev=False):
+    """The QEMU command line. -nographic alone puts a stdio chardev on the serial port, which
+    makes QEMU's stdout non-blocking and lets semihosting writes fail on a full pipe; the
+    runner then exits 3, but the harness avoids it with -serial null -monitor none."""
+    command = [QEMU, "-M", "mps2-an386", "-cpu", "cortex-m4", "-nographic"]
+    if not stdio_chardev:
+        command += ["-serial", "null", "-monitor", "none"]
+    if icount:
+        command += ["-icount", "shift=0"]
+    return command + ["-semihosting-config", "enable=on,target=native", "-kernel", str(IMAGE),
+                      "-append", " ".join([vector_name, *args])]
+
+
+def run_mcu(workdir, vector_name, *args, icount=False):
+    """Runs the image under QEMU in `workdir` (semihosting paths are relative to it)."""
+    command = qemu_command(vector_name, *args, icount=icount)
+    try:
+        return subprocess.run(command, cwd=workdir, capture_output=True, text=True,
+                              timeout=QEMU_TIMEOUT_S, stdin=subprocess.DEVNULL)
+    except subprocess.TimeoutExpired:
+        pytest.fail(f"QEMU did not finish within {QEMU_TIMEOUT_S} s on {vector_name} "
+                    "(a fault loop or a missing semihosting exit?)")
+
+
+def run_host(runner, vector_path, *args):
+    return subprocess.run([str(runner), str(vector_path), *args], capture_output=True,
+                          text=True, timeout=60)
+
+
+def parse_output(text):
+    """Records of the runner's stdout: header line, result lines, '# end' line."""
+    lines = text.splitlines()
+    assert lines and lines[0].startswith("# hhv_vector_runner real="), f"no header in {lines[:1]}"
+    assert lines[-1].startswith("# end "), f"no end line: {lines[-1:]}"
+    assert "truncated_lines=0" in lines[-1]
+    records = []
+    for line in lines[1:-1]:
+        fields = line.split()
+        record = {"t_us": int(fields[0]), "kind": fields[1]}
+        if fields[1] == "rx":
+            record["frame"] = fields[2]
+        for item in fields[2:]:
+            if "=" not in item:
+                continue
+            key, value = item.split("=", 1)
+            if key == "g":
+                record[key] = [float.fromhex(x) for x in value.split(",")]
+            elif key in ("complex", "cycles"):
+                record[key] = int(value)
+            else:
+                record[key] = float.fromhex(value)
+        records.append(record)
+    return records
+
+
+def sign(x, floor):
+    return 0 if abs(x) <= floor else (1 if x > 0 else -1)
+
+
+def compare(reference, other, tolerances, what):
+    """Asserts that two runs agree record by record within `tolerances`."""
+    assert len(reference) == len(other), f"{what}: {len(reference)} vs {len(other)} records"
+    problems = []
+    for r, o in zip(reference, other):
+        assert (r["t_us"], r["kind"]) == (o["t_us"], o["kind"])
+        if r["kind"] != "eval":
+            continue
+        if r["complex"] != o["complex"]:
+            problems.append(f"t={r['t_us']}: complex {r['complex']} vs {o['complex']}")
+        for key, (rel, floor) in tolerances.items():
+            pairs = zip(r[key], o[key]) if key == "g" else [(r[key], o[key])]
+            for i, (x, y) in enumerate(pairs):
+                name = f"g{i + 1}" if key == "g" else key
+                if math.isnan(x) or math.isnan(y):
+                    if not (math.isnan(x) and math.isnan(y)):
+                        problems.append(f"t={r['t_us']}: {name} {x} vs {y}")
+                    continue
+                if math.isinf(x) or math.isinf(y):
+                    if x != y:
+                        problems.append(f"t={r['t_us']}: {name} {x} vs {y}")
+                    continue
+                if abs(x - y) > rel * max(abs(x), abs(y)) + floor:
+                    problems.append(f"t={r['t_us']}: {name} {x!r} vs {y!r}")
+                if key == "g" and sign(x, floor) * sign(y, floor) < 0:
+                    problems.append(f"t={r['t_us']}: {name} sign {x!r} vs {y!r}")
+    assert not problems, f"{what}: {len(problems)} disagreements, first: " + "; ".join(problems[:5])
+
+
+def write(path, records):
+    with open(path, "w", encoding="ascii") as out:
+        make_vector.write_vector(out, records)
+
+
+def check_mcu_against_host(tmp_path, records):
+    need_image()
+    need_host()
+    write(tmp_path / "vector.txt", records)
+    mcu = run_mcu(tmp_path, "vector.txt")
+    assert mcu.returncode == 0, f"image exited {mcu.returncode}: {mcu.stderr.strip()}"
+    host_float = run_host(HOST_FLOAT, tmp_path / "vector.txt")
+    host_double = run_host(HOST_DOUBLE, tmp_path / "vector.txt")
+    assert host_float.returncode == 0 and host_double.returncode == 0
+    on_mcu = parse_output(mcu.stdout)
+    assert len(on_mcu) == len(records)
+    assert mcu.stdout.splitlines()[0].startswith("# hhv_vector_runner real=float")
+    compare(parse_output(host_float.stdout), on_mcu, MCU_VS_HOST, "MCU vs host float")
+    compare(parse_output(host_double.stdout), parse_output(host_float.stdout), FLOAT_VS_DOUBLE,
+            "host float vs host double")
+    # Not an assertion: how many lines are bit-identical between the MCU and the host float.
+    same = sum(a == b for a, b in zip(mcu.stdout.splitlines(), host_float.stdout.splitlines()))
+    print(f"{same} of {len(records) + 2} lines bit-identical between MCU and host float")
+    return on_mcu
+
+
+def test_nycc_cycle_on_mcu_matches_host(tmp_path):
+    if not NYCC.exists():
+        pytest.skip(f"{NYCC} is absent: the NYCC check needs ../shared/cycles/nycccol.txt")
+    records = make_vector.cycle_records(make_vector.read_epa_cycle(NYCC), every=1)
+    on_mcu = check_mcu_against_host(tmp_path, records)
+    # The cycle really exercises the model: the engine leaves idle and the CVT path is used.
+    assert max(r["engine_torque_Nm"] for r in on_mcu) > 50.0
+    assert any(r["drivetrain_efficiency"] != 1.0 for r in on_mcu)
+
+
+def test_hard_points_on_mcu_match_host(tmp_path):
+    records = make_vector.hard_point_records(0)
+    on_mcu = check_mcu_against_host(tmp_path, records)
+    by_why = {why: r for (_, _, _, why), r in zip(make_vector.HARD_POINTS, on_mcu)}
+    assert by_why["alpha_m below its bound (g4 > 0)"]["g"][3] > 0
+    assert by_why["alpha_m above its bound (g5 > 0)"]["g"][4] > 0
+    assert by_why["beyond wide-open throttle (g1 > 0)"]["g"][0] > 0
+
+
+def test_frame_records_are_read_alike_on_mcu_and_host(tmp_path):
+    need_image()
+    need_host()
+    (tmp_path / "frames.txt").write_text(
+        "hhv-vector 1\n10 frame 123#DEADBEEF\n20 frame 7ff#\n30 frame 1#0102030405060708\n")
+    mcu = run_mcu(tmp_path, "frames.txt")
+    host = run_host(HOST_FLOAT, tmp_path / "frames.txt")
+    assert mcu.returncode == 0 and host.returncode == 0
+    assert mcu.stdout == host.stdout
+    assert [r["frame"] for r in parse_output(mcu.stdout)] == [
+        "123#DEADBEEF", "7FF#", "001#0102030405060708"]
+
+
+BAD_LINES = [
+    ("10 eval 1 2\n", 2, "three numbers"),
+    ("10 eval 1 2 x\n", 2, "three numbers"),
+    ("ten eval 1 2 3\n", 2, "time stamp"),
+    ("10 jump 1 2 3\n", 2, "'eval', 'frame' or 'step'"),
+    ("10 frame 800#00\n", 2, "ID#DATA"),
+    ("10 frame 123#ABC\n", 2, "ID#DATA"),
+    ("10 eval 1 2 3 4\n", 2, "unexpected text"),
+    ("20 eval 1 2 3\n10 eval 1 2 3\n", 3, "backwards"),
+    ("10 step\n", 2, "controller"),
+    ("x" * 300 + "\n", 2, "longer than 255"),
+]
+
+
+@pytest.mark.parametrize("body,line,message", BAD_LINES)
+def test_host_runner_rejects_bad_lines_with_one_clear_line(tmp_path, body, line, message):
+    need_host()
+    path = tmp_path / "bad.txt"
+    path.write_text("hhv-vector 1\n" + body)
+    for runner in (HOST_FLOAT, HOST_DOUBLE):
+        result = run_host(runner, path)
+        assert result.returncode == 2
+        errors = result.stderr.splitlines()
+        assert len(errors) == 1, result.stderr
+        assert errors[0].startswith(f"hhv_vector_runner: {path}:{line}: ")
+        assert message in errors[0]
+
+
+def test_host_runner_rejects_missing_header_and_file(tmp_path):
+    need_host()
+    (tmp_path / "noheader.txt").write_text("10 eval 1 2 3\n")
+    result = run_host(HOST_FLOAT, tmp_path / "noheader.txt")
+    assert result.returncode == 2 and "'hhv-vector 1' header" in result.stderr
+    (tmp_path / "v2.txt").write_text("hhv-vector 2\n")
+    result = run_host(HOST_FLOAT, tmp_path / "v2.txt")
+    assert result.returncode == 2 and "unsupported vector version" in result.stderr
+    result = run_host(HOST_FLOAT, tmp_path / "absent.txt")
+    assert result.returncode == 2 and "cannot open" in result.stderr
+    result = subprocess.run([str(HOST_FLOAT)], capture_output=True, text=True, timeout=60)
+    assert result.returncode == 2 and "usage" in result.stderr
+
+
+def test_mcu_exit_status_and_error_line_come_through_qemu(tmp_path):
+    need_image()
+    (tmp_path / "bad.txt").write_text("hhv-vector 1\n0 eval 1 2 3\n5 eval 1 2\n")
+    result = run_mcu(tmp_path, "bad.txt")
+    assert result.returncode == 2
+    assert "hhv_vector_runner: bad.txt:3: 'eval' needs three numbers" in result.stderr
+    assert len(result.stdout.splitlines()) == 2  # header and the one good record
+    result = run_mcu(tmp_path, "absent.txt")
+    assert result.returncode == 2 and "cannot open the vector file" in result.stderr
+    (tmp_path / "good.txt").write_text("hhv-vector 1\n0 eval 1 0 0.5\n")
+    assert run_mcu(tmp_path, "good.txt").returncode == 0
+
+
+def test_lost_output_is_never_silent(tmp_path):
+    """With a stdio chardev (plain -nographic) and a pipe nobody reads, QEMU's non-blocking
+    stdout fills and semihosting writes fail: the runner must notice and exit 3."""
+    need_image()
+    records = make_vector.hard_point_records(0) * 200  # ~300 kB of output, > a 64 kB pipe
+    write(tmp_path / "big.txt", sorted(records))
+    with subprocess.Popen(qemu_command("big.txt", stdio_chardev=True), cwd=tmp_path,
+                          stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
+                          stderr=open(tmp_path / "err.txt", "w")) as qemu:
+        try:
+            status = qemu.wait(timeout=QEMU_TIMEOUT_S)  # the pipe is not read meanwhile
+        except subprocess.TimeoutExpired:
+            qemu.kill()
+            pytest.fail("QEMU blocked on a full pipe instead of finishing")
+        qemu.stdout.read()
+    errors = (tmp_path / "err.txt").read_text()
+    if status == 0:
+        pytest.skip("this QEMU's stdout stayed blocking: no output was lost to detect")
+    assert status == 3, errors
+    assert "did not take every output line" in errors
+
+
+def test_cycle_counts_are_deterministic_under_icount(tmp_path):
+    need_image()
+    write(tmp_path / "vector.txt", make_vector.hard_point_records(0))
+    runs = [run_mcu(tmp_path, "vector.txt", "--cycles", icount=True) for _ in range(2)]
+    assert all(r.returncode == 0 for r in runs), runs[0].stderr
+    counts = [[rec["cycles"] for rec in parse_output(r.stdout)] for r in runs]
+    assert counts[0] == counts[1]
+    assert all(c > 0 for c in counts[0])
+    assert "cycles=systick" in runs[0].stdout.splitlines()[0]
+
+
+def tool(name):
+    path = shutil.which(name)
+    if path is None:
+        pytest.skip(f"{name} is not installed (Debian package gcc-arm-none-eabi)")
+    return path
+
+
+FORBIDDEN_SYMBOLS = {
+    "malloc", "free", "realloc", "calloc", "_sbrk", "_sbrk_r", "_malloc_r", "_free_r",
+    "_realloc_r", "_calloc_r", "__cxa_throw", "__cxa_allocate_exception", "__cxa_begin_catch",
+    "__cxa_end_catch", "__cxa_rethrow", "__gxx_personality_v0", "__cxa_pure_virtual",
+    "__cxa_guard_acquire", "__cxa_atexit", "abort",
+}
+
+
+def test_image_links_no_heap_and_no_exception_runtime():
+    """Every symbol of the linked image (firmware, runner, the newlib/libgcc parts pulled in):
+    no allocator, no operator new/delete, no C++ exception or unwinder runtime."""
+    need_image()
+    names = subprocess.run([tool("arm-none-eabi-nm"), "--format=posix", str(IMAGE)],
+                           capture_output=True, text=True, check=True).stdout.split("\n")
+    symbols = {line.split()[0] for line in names if line.strip()}
+    assert "hhv_reset_handler" in symbols and "main" in symbols  # the listing is real
+    found = sorted(s for s in symbols if s in FORBIDDEN_SYMBOLS
+                   or s.startswith(("_Znw", "_Zna", "_Zdl", "_Zda", "_Unwind_", "__gxx_personality",
+                                    "__cxa_throw")))
+    assert not found, f"the image links heap or exception symbols: {found}"
+
+
+def test_image_is_hard_float_and_the_model_runs_on_the_fpu():
+    need_image()
+    attributes = subprocess.run([tool("arm-none-eabi-readelf"), "-A", str(IMAGE)],
+                                capture_output=True, text=True, check=True).stdout
+    assert "Tag_ABI_VFP_args: VFP registers" in attributes
+    assert "Tag_FP_arch: VFPv4-D16" in attributes
+    assert "Tag_CPU_name: \"Cortex-M4\"" in attributes or "Tag_CPU_arch: v7E-M" in attributes
+    listing = subprocess.run([tool("arm-none-eabi-objdump"), "-d", "-C", str(IMAGE)],
+                             capture_output=True, text=True, check=True).stdout
+    start = listing.find("hhv::mcu::ModelWorkload<float>::evaluate")
+    assert start >= 0, "ModelWorkload<float>::evaluate is not in the image"
+    body = listing[start:listing.find("\n\n", start)]
+    assert "vmul.f32" in body and "vdiv.f32" in body
+    soft_double = [h for h in ("__aeabi_d", "__aeabi_f2d", "__aeabi_i2d") if h in body]
+    assert not soft_double, f"the float model calls double-precision helpers: {soft_double}"
+
+
+# An M4F ECU of the class the thesis' controller needs (e.g. 256 KiB flash, 64 KiB RAM).
+FLASH_BUDGET_BYTES = 256 * 1024
+RAM_BUDGET_BYTES = 64 * 1024
+
+
+def test_image_fits_an_ecu_budget():
+    need_image()
+    sizes = subprocess.run([tool("arm-none-eabi-size"), "-A", str(IMAGE)], capture_output=True,
+                           text=True, check=True).stdout
+    section = {}
+    for line in sizes.splitlines():
+        fields = line.split()
+        if len(fields) == 3 and fields[1].isdigit():
+            section[fields[0]] = int(fields[1])
+    flash = sum(section.get(s, 0) for s in (".vectors", ".text", ".ARM.exidx", ".init_array",
+                                            ".preinit_array", ".fini_array", ".data"))
+    ram = sum(section.get(s, 0) for s in (".stack", ".data", ".bss"))
+    print(f"flash {flash} B, RAM {ram} B (stack {section.get('.stack', 0)} B)")
+    assert section.get(".text", 0) > 1000
+    assert flash <= FLASH_BUDGET_BYTES and ram <= RAM_BUDGET_BYTES
