@@ -26,6 +26,7 @@ DEFAULT_OUT = ROOT / "firmware" / "include" / "hhv" / "can" / "messages.hpp"
 # DBC unit -> suffix of the C++ field name (units live in field names).
 UNIT_SUFFIX = {
     "": "",
+    "-": "",  # dimensionless (ratios, counters, flags, enumerations)
     "rad/s": "rad_s",
     "m/s": "m_s",
     "m/s^2": "m_s2",
@@ -278,7 +279,7 @@ def c_string(text: str) -> str:
 
 
 def range_text(s: Sig) -> str:
-    unit = f" {s.unit}" if s.unit else ""
+    unit = f" {s.unit}" if s.unit not in ("", "-") else ""
     if s.kind in ("real",):
         return f"[{cpp_double(s.minimum)}, {cpp_double(s.maximum)}]{unit}, LSB {cpp_double(s.factor)}"
     return f"[{s.raw_min}, {s.raw_max}]{unit}"

@@ -235,47 +235,47 @@ constexpr bool is_inactive_reason_value(std::int64_t raw) noexcept {
 /// What the DBC says of each signal (name, unit, scaling, range, layout).
 namespace signals {
 inline constexpr SignalInfo kPlantSyncSyncCrc = {
-    "SyncCrc", "", 1.0, 0.0, 0.0, 255.0, 0, 8, false};
+    "SyncCrc", "-", 1.0, 0.0, 0.0, 255.0, 0, 8, false};
 inline constexpr SignalInfo kPlantSyncSyncAliveCounter = {
-    "SyncAliveCounter", "", 1.0, 0.0, 0.0, 15.0, 8, 4, false};
+    "SyncAliveCounter", "-", 1.0, 0.0, 0.0, 15.0, 8, 4, false};
 inline constexpr SignalInfo kPlantSyncSyncPhase = {
-    "SyncPhase", "", 1.0, 0.0, 0.0, 3.0, 12, 4, false};
+    "SyncPhase", "-", 1.0, 0.0, 0.0, 3.0, 12, 4, false};
 inline constexpr SignalInfo kPlantSyncSyncStep = {
-    "SyncStep", "", 1.0, 0.0, 0.0, 4294967295.0, 16, 32, false};
+    "SyncStep", "-", 1.0, 0.0, 0.0, 4294967295.0, 16, 32, false};
 inline constexpr SignalInfo kPlantSyncSyncSimTime = {
     "SyncSimTime", "ms", 1.0, 0.0, 0.0, 65535.0, 48, 16, false};
 inline constexpr SignalInfo kEcuCommandCmdCrc = {
-    "CmdCrc", "", 1.0, 0.0, 0.0, 255.0, 0, 8, false};
+    "CmdCrc", "-", 1.0, 0.0, 0.0, 255.0, 0, 8, false};
 inline constexpr SignalInfo kEcuCommandCmdAliveCounter = {
-    "CmdAliveCounter", "", 1.0, 0.0, 0.0, 15.0, 8, 4, false};
+    "CmdAliveCounter", "-", 1.0, 0.0, 0.0, 15.0, 8, 4, false};
 inline constexpr SignalInfo kEcuCommandCmdValid = {
-    "CmdValid", "", 1.0, 0.0, 0.0, 1.0, 12, 1, false};
+    "CmdValid", "-", 1.0, 0.0, 0.0, 1.0, 12, 1, false};
 inline constexpr SignalInfo kEcuCommandCmdMotorDisplacement = {
-    "CmdMotorDisplacement", "", 0.0001, 0.0, -1.0, 1.0, 16, 16, true};
+    "CmdMotorDisplacement", "-", 0.0001, 0.0, -1.0, 1.0, 16, 16, true};
 inline constexpr SignalInfo kEcuCommandCmdStepEcho = {
-    "CmdStepEcho", "", 1.0, 0.0, 0.0, 65535.0, 32, 16, false};
+    "CmdStepEcho", "-", 1.0, 0.0, 0.0, 65535.0, 32, 16, false};
 inline constexpr SignalInfo kPlantWheelWheelCrc = {
-    "WheelCrc", "", 1.0, 0.0, 0.0, 255.0, 0, 8, false};
+    "WheelCrc", "-", 1.0, 0.0, 0.0, 255.0, 0, 8, false};
 inline constexpr SignalInfo kPlantWheelWheelAliveCounter = {
-    "WheelAliveCounter", "", 1.0, 0.0, 0.0, 15.0, 8, 4, false};
+    "WheelAliveCounter", "-", 1.0, 0.0, 0.0, 15.0, 8, 4, false};
 inline constexpr SignalInfo kPlantWheelRearWheelSpeed = {
     "RearWheelSpeed", "rad/s", 0.01, 0.0, -20.0, 200.0, 16, 16, true};
 inline constexpr SignalInfo kPlantWheelVehicleSpeed = {
     "VehicleSpeed", "m/s", 0.01, 0.0, -5.0, 60.0, 32, 16, true};
 inline constexpr SignalInfo kPlantDemandDemandCrc = {
-    "DemandCrc", "", 1.0, 0.0, 0.0, 255.0, 0, 8, false};
+    "DemandCrc", "-", 1.0, 0.0, 0.0, 255.0, 0, 8, false};
 inline constexpr SignalInfo kPlantDemandDemandAliveCounter = {
-    "DemandAliveCounter", "", 1.0, 0.0, 0.0, 15.0, 8, 4, false};
+    "DemandAliveCounter", "-", 1.0, 0.0, 0.0, 15.0, 8, 4, false};
 inline constexpr SignalInfo kPlantDemandWheelTorqueDemand = {
     "WheelTorqueDemand", "Nm", 0.1, 0.0, -4000.0, 4000.0, 16, 24, true};
 inline constexpr SignalInfo kPlantDemandVehicleAccelDemand = {
     "VehicleAccelDemand", "m/s^2", 0.001, 0.0, -10.0, 10.0, 40, 16, true};
 inline constexpr SignalInfo kPlantEngineEngCrc = {
-    "EngCrc", "", 1.0, 0.0, 0.0, 255.0, 0, 8, false};
+    "EngCrc", "-", 1.0, 0.0, 0.0, 255.0, 0, 8, false};
 inline constexpr SignalInfo kPlantEngineEngAliveCounter = {
-    "EngAliveCounter", "", 1.0, 0.0, 0.0, 15.0, 8, 4, false};
+    "EngAliveCounter", "-", 1.0, 0.0, 0.0, 15.0, 8, 4, false};
 inline constexpr SignalInfo kPlantEngineEngineGear = {
-    "EngineGear", "", 1.0, 0.0, 0.0, 5.0, 12, 4, false};
+    "EngineGear", "-", 1.0, 0.0, 0.0, 5.0, 12, 4, false};
 inline constexpr SignalInfo kPlantEngineEngineSpeed = {
     "EngineSpeed", "rpm", 0.25, 0.0, 0.0, 8000.0, 16, 16, false};
 inline constexpr SignalInfo kPlantEngineEngineTorque = {
@@ -283,73 +283,73 @@ inline constexpr SignalInfo kPlantEngineEngineTorque = {
 inline constexpr SignalInfo kPlantEngineFuelRate = {
     "FuelRate", "g/s", 0.001, 0.0, 0.0, 20.0, 48, 16, false};
 inline constexpr SignalInfo kPlantCvtCvtCrc = {
-    "CvtCrc", "", 1.0, 0.0, 0.0, 255.0, 0, 8, false};
+    "CvtCrc", "-", 1.0, 0.0, 0.0, 255.0, 0, 8, false};
 inline constexpr SignalInfo kPlantCvtCvtAliveCounter = {
-    "CvtAliveCounter", "", 1.0, 0.0, 0.0, 15.0, 8, 4, false};
+    "CvtAliveCounter", "-", 1.0, 0.0, 0.0, 15.0, 8, 4, false};
 inline constexpr SignalInfo kPlantCvtMotorSwashRatio = {
-    "MotorSwashRatio", "", 0.0001, 0.0, -1.0, 1.0, 16, 16, true};
+    "MotorSwashRatio", "-", 0.0001, 0.0, -1.0, 1.0, 16, 16, true};
 inline constexpr SignalInfo kPlantCvtPumpSwashRatio = {
-    "PumpSwashRatio", "", 0.0001, 0.0, -1.0, 1.0, 32, 16, true};
+    "PumpSwashRatio", "-", 0.0001, 0.0, -1.0, 1.0, 32, 16, true};
 inline constexpr SignalInfo kPlantCvtCvtPressure = {
     "CvtPressure", "bar", 0.1, 0.0, 0.0, 500.0, 48, 16, false};
 inline constexpr SignalInfo kEcuStatusStatCrc = {
-    "StatCrc", "", 1.0, 0.0, 0.0, 255.0, 0, 8, false};
+    "StatCrc", "-", 1.0, 0.0, 0.0, 255.0, 0, 8, false};
 inline constexpr SignalInfo kEcuStatusStatAliveCounter = {
-    "StatAliveCounter", "", 1.0, 0.0, 0.0, 15.0, 8, 4, false};
+    "StatAliveCounter", "-", 1.0, 0.0, 0.0, 15.0, 8, 4, false};
 inline constexpr SignalInfo kEcuStatusEcuState = {
-    "EcuState", "", 1.0, 0.0, 0.0, 3.0, 12, 4, false};
+    "EcuState", "-", 1.0, 0.0, 0.0, 3.0, 12, 4, false};
 inline constexpr SignalInfo kEcuStatusFltSyncTimeout = {
-    "FltSyncTimeout", "", 1.0, 0.0, 0.0, 1.0, 16, 1, false};
+    "FltSyncTimeout", "-", 1.0, 0.0, 0.0, 1.0, 16, 1, false};
 inline constexpr SignalInfo kEcuStatusFltSyncCrc = {
-    "FltSyncCrc", "", 1.0, 0.0, 0.0, 1.0, 17, 1, false};
+    "FltSyncCrc", "-", 1.0, 0.0, 0.0, 1.0, 17, 1, false};
 inline constexpr SignalInfo kEcuStatusFltSyncCounter = {
-    "FltSyncCounter", "", 1.0, 0.0, 0.0, 1.0, 18, 1, false};
+    "FltSyncCounter", "-", 1.0, 0.0, 0.0, 1.0, 18, 1, false};
 inline constexpr SignalInfo kEcuStatusFltSyncDlc = {
-    "FltSyncDlc", "", 1.0, 0.0, 0.0, 1.0, 19, 1, false};
+    "FltSyncDlc", "-", 1.0, 0.0, 0.0, 1.0, 19, 1, false};
 inline constexpr SignalInfo kEcuStatusFltSyncRange = {
-    "FltSyncRange", "", 1.0, 0.0, 0.0, 1.0, 20, 1, false};
+    "FltSyncRange", "-", 1.0, 0.0, 0.0, 1.0, 20, 1, false};
 inline constexpr SignalInfo kEcuStatusFltWheelTimeout = {
-    "FltWheelTimeout", "", 1.0, 0.0, 0.0, 1.0, 21, 1, false};
+    "FltWheelTimeout", "-", 1.0, 0.0, 0.0, 1.0, 21, 1, false};
 inline constexpr SignalInfo kEcuStatusFltWheelCrc = {
-    "FltWheelCrc", "", 1.0, 0.0, 0.0, 1.0, 22, 1, false};
+    "FltWheelCrc", "-", 1.0, 0.0, 0.0, 1.0, 22, 1, false};
 inline constexpr SignalInfo kEcuStatusFltWheelCounter = {
-    "FltWheelCounter", "", 1.0, 0.0, 0.0, 1.0, 23, 1, false};
+    "FltWheelCounter", "-", 1.0, 0.0, 0.0, 1.0, 23, 1, false};
 inline constexpr SignalInfo kEcuStatusFltWheelDlc = {
-    "FltWheelDlc", "", 1.0, 0.0, 0.0, 1.0, 24, 1, false};
+    "FltWheelDlc", "-", 1.0, 0.0, 0.0, 1.0, 24, 1, false};
 inline constexpr SignalInfo kEcuStatusFltWheelRange = {
-    "FltWheelRange", "", 1.0, 0.0, 0.0, 1.0, 25, 1, false};
+    "FltWheelRange", "-", 1.0, 0.0, 0.0, 1.0, 25, 1, false};
 inline constexpr SignalInfo kEcuStatusFltDemandTimeout = {
-    "FltDemandTimeout", "", 1.0, 0.0, 0.0, 1.0, 26, 1, false};
+    "FltDemandTimeout", "-", 1.0, 0.0, 0.0, 1.0, 26, 1, false};
 inline constexpr SignalInfo kEcuStatusFltDemandCrc = {
-    "FltDemandCrc", "", 1.0, 0.0, 0.0, 1.0, 27, 1, false};
+    "FltDemandCrc", "-", 1.0, 0.0, 0.0, 1.0, 27, 1, false};
 inline constexpr SignalInfo kEcuStatusFltDemandCounter = {
-    "FltDemandCounter", "", 1.0, 0.0, 0.0, 1.0, 28, 1, false};
+    "FltDemandCounter", "-", 1.0, 0.0, 0.0, 1.0, 28, 1, false};
 inline constexpr SignalInfo kEcuStatusFltDemandDlc = {
-    "FltDemandDlc", "", 1.0, 0.0, 0.0, 1.0, 29, 1, false};
+    "FltDemandDlc", "-", 1.0, 0.0, 0.0, 1.0, 29, 1, false};
 inline constexpr SignalInfo kEcuStatusFltDemandRange = {
-    "FltDemandRange", "", 1.0, 0.0, 0.0, 1.0, 30, 1, false};
+    "FltDemandRange", "-", 1.0, 0.0, 0.0, 1.0, 30, 1, false};
 inline constexpr SignalInfo kEcuStatusFltEngineTimeout = {
-    "FltEngineTimeout", "", 1.0, 0.0, 0.0, 1.0, 31, 1, false};
+    "FltEngineTimeout", "-", 1.0, 0.0, 0.0, 1.0, 31, 1, false};
 inline constexpr SignalInfo kEcuStatusFltEngineCrc = {
-    "FltEngineCrc", "", 1.0, 0.0, 0.0, 1.0, 32, 1, false};
+    "FltEngineCrc", "-", 1.0, 0.0, 0.0, 1.0, 32, 1, false};
 inline constexpr SignalInfo kEcuStatusFltEngineCounter = {
-    "FltEngineCounter", "", 1.0, 0.0, 0.0, 1.0, 33, 1, false};
+    "FltEngineCounter", "-", 1.0, 0.0, 0.0, 1.0, 33, 1, false};
 inline constexpr SignalInfo kEcuStatusFltEngineDlc = {
-    "FltEngineDlc", "", 1.0, 0.0, 0.0, 1.0, 34, 1, false};
+    "FltEngineDlc", "-", 1.0, 0.0, 0.0, 1.0, 34, 1, false};
 inline constexpr SignalInfo kEcuStatusFltEngineRange = {
-    "FltEngineRange", "", 1.0, 0.0, 0.0, 1.0, 35, 1, false};
+    "FltEngineRange", "-", 1.0, 0.0, 0.0, 1.0, 35, 1, false};
 inline constexpr SignalInfo kEcuStatusFltCvtTimeout = {
-    "FltCvtTimeout", "", 1.0, 0.0, 0.0, 1.0, 36, 1, false};
+    "FltCvtTimeout", "-", 1.0, 0.0, 0.0, 1.0, 36, 1, false};
 inline constexpr SignalInfo kEcuStatusFltCvtCrc = {
-    "FltCvtCrc", "", 1.0, 0.0, 0.0, 1.0, 37, 1, false};
+    "FltCvtCrc", "-", 1.0, 0.0, 0.0, 1.0, 37, 1, false};
 inline constexpr SignalInfo kEcuStatusFltCvtCounter = {
-    "FltCvtCounter", "", 1.0, 0.0, 0.0, 1.0, 38, 1, false};
+    "FltCvtCounter", "-", 1.0, 0.0, 0.0, 1.0, 38, 1, false};
 inline constexpr SignalInfo kEcuStatusFltCvtDlc = {
-    "FltCvtDlc", "", 1.0, 0.0, 0.0, 1.0, 39, 1, false};
+    "FltCvtDlc", "-", 1.0, 0.0, 0.0, 1.0, 39, 1, false};
 inline constexpr SignalInfo kEcuStatusFltCvtRange = {
-    "FltCvtRange", "", 1.0, 0.0, 0.0, 1.0, 40, 1, false};
+    "FltCvtRange", "-", 1.0, 0.0, 0.0, 1.0, 40, 1, false};
 inline constexpr SignalInfo kEcuStatusInactiveReason = {
-    "InactiveReason", "", 1.0, 0.0, 0.0, 6.0, 41, 4, false};
+    "InactiveReason", "-", 1.0, 0.0, 0.0, 6.0, 41, 4, false};
 inline constexpr SignalInfo kEcuStatusPredEffOverall = {
     "PredEffOverall", "%", 0.2, 0.0, 0.0, 100.0, 45, 9, false};
 inline constexpr SignalInfo kEcuStatusPredEffConventional = {

@@ -1,0 +1,430 @@
+# Agreement tests of the CAN contract: the DBC loads cleanly in cantools and canmatrix, the C++
+# codec (through build/bin/hhv_codec_probe) agrees with cantools on every signal, E2E and bus load.
+"""Tests of can_dbc/hhv.dbc and the generated C++ codec against independent implementations.
+
+Environment: HHV_BIN (folder holding hhv_codec_probe) and HHV_SOURCE_DIR (the repository);
+both default to the layout of a `cmake --preset default` build.
+"""
+from __future__ import annotations
+
+import json
+import logging
+import math
+import os
+import random
+import subprocess
+import sys
+import warnings
+from decimal import Decimal
+from pathlib import Path
+
+import cantools
+import pytest
+
+SOURCE_DIR = Path(os.environ.get("HHV_SOURCE_DIR", Path(__file__).resolve().parents[2]))
+BIN_DIR = Path(os.environ.get("HHV_BIN", SOURCE_DIR / "build" / "bin"))
+DBC = SOURCE_DIR / "can_dbc" / "hhv.dbc"
+PROBE = BIN_DIR / "hhv_codec_probe"
+PYTHON = sys.executable
+SAMPLES_PER_MESSAGE = 300
+
+sys.path.insert(0, str(SOURCE_DIR / "can_dbc"))
+import busload  # noqa: E402  (the project's own script, found through HHV_SOURCE_DIR)
+
+
+# ---------------------------------------------------------------- independent reference E2E
+def crc8_sae_j1850(data: bytes) -> int:
+    """Bit-by-bit CRC-8/SAE-J1850: poly 0x1D, init 0xFF, xorout 0xFF, MSB first."""
+    reg = 0xFF
+    for byte in data:
+        reg ^= byte
+        for _ in range(8):
+            reg = ((reg << 1) ^ 0x1D) & 0xFF if reg & 0x80 else (reg << 1) & 0xFF
+    return reg ^ 0xFF
+
+
+def e2e_crc(payload: bytes, data_id: int) -> int:
+    """The contract's CRC: over data-ID low byte, data-ID high byte, payload bytes 1..7."""
+    return crc8_sae_j1850(bytes([data_id & 0xFF, data_id >> 8]) + payload[1:8])
+
+
+def e2e_protect(payload: bytes, data_id: int, counter: int) -> bytes:
+    b = bytearray(payload)
+    b[1] = (b[1] & 0xF0) | counter
+    b[0] = e2e_crc(bytes(b), data_id)
+    return bytes(b)
+
+
+# ---------------------------------------------------------------- fixtures and helpers
+@pytest.fixture(scope="module")
+def db():
+    return cantools.database.load_file(str(DBC), strict=True)
+
+
+@pytest.fixture(scope="module")
+def probe():
+    if not PROBE.exists():
+        pytest.fail(f"{PROBE} not found: build it with `cmake --build --preset default` "
+                    f"(target hhv_codec_probe) or set HHV_BIN")
+
+    def run(requests: list[dict]) -> list[dict]:
+        text = "".join(json.dumps(r) + "\n" for r in requests)
+        done = subprocess.run([str(PROBE)], input=text, capture_output=True, text=True, timeout=120)
+        assert done.returncode == 0, f"probe failed: {done.stderr.strip()}"
+        replies = [json.loads(line) for line in done.stdout.splitlines()]
+        assert len(replies) == len(requests)
+        return replies
+
+    return run
+
+
+def data_id(message) -> int:
+    return int(message.dbc.attributes["E2EDataId"].value)
+
+
+def role(signal) -> str:
+    attr = signal.dbc.attributes.get("E2ESignal") if signal.dbc else None
+    return {None: "None", 0: "None", 1: "Crc", 2: "AliveCounter"}[attr.value if attr else None]
+
+
+def is_integer(signal) -> bool:
+    return signal.scale == 1 and signal.offset == 0
+
+
+def raw_bounds(signal) -> tuple[int, int]:
+    f, o = Decimal(repr(signal.scale)), Decimal(repr(signal.offset))
+    lo = (Decimal(repr(signal.minimum)) - o) / f
+    hi = (Decimal(repr(signal.maximum)) - o) / f
+    return int(lo.to_integral_value("ROUND_CEILING")), int(hi.to_integral_value("ROUND_FLOOR"))
+
+
+def random_values(message, rng: random.Random, count: int, jitter: bool) -> list[dict]:
+    """`count` sets of in-range physical values for every signal but the CRC; the first two
+    sets hold every signal's minimum and maximum. With `jitter`, scaled values lie off the raw
+    grid by up to 0.45 LSB (clipped to [min, max]) to exercise rounding."""
+    sets = []
+    for k in range(count):
+        values = {}
+        for s in message.signals:
+            if role(s) == "Crc":
+                continue
+            if s.choices:
+                keys = sorted(int(x) for x in s.choices)
+                values[s.name] = keys[0] if k == 0 else keys[-1] if k == 1 else rng.choice(keys)
+                continue
+            lo, hi = raw_bounds(s)
+            raw = lo if k == 0 else hi if k == 1 else rng.randint(lo, hi)
+            if is_integer(s):
+                values[s.name] = raw
+            else:
+                x = raw * s.scale + s.offset
+                if jitter and k > 1:
+                    x += rng.uniform(-0.45, 0.45) * s.scale
+                values[s.name] = min(max(x, s.minimum), s.maximum)
+        sets.append(values)
+    return sets
+
+
+def lsb(signal) -> float:
+    return float(signal.scale)
+
+
+def close(a: float, b: float, tol: float) -> bool:
+    return abs(a - b) <= tol
+
+
+# ---------------------------------------------------------------- the DBC itself
+def test_dbc_loads_strictly_in_cantools():
+    db = cantools.database.load_file(str(DBC), strict=True)
+    assert len(db.messages) == 7
+
+
+def test_dbc_loads_in_canmatrix_without_warnings(caplog):
+    import canmatrix.formats  # its import logs optional formats it lacks; that is not our DBC
+
+    caplog.clear()
+    with warnings.catch_warnings(record=True) as python_warnings, caplog.at_level(logging.DEBUG):
+        warnings.simplefilter("always")
+        matrix = canmatrix.formats.loadp_flat(str(DBC))
+    problems = [r.getMessage() for r in caplog.records if r.levelno >= logging.WARNING]
+    assert problems == [], problems
+    assert [str(w.message) for w in python_warnings] == []
+    assert matrix.load_errors == []
+    assert sorted(f.arbitration_id.id for f in matrix.frames) == [
+        0x080, 0x090, 0x100, 0x110, 0x120, 0x130, 0x190]
+    assert int(matrix.attributes["Baudrate"]) == 500000
+
+
+# What the team relies on: names, IDs, senders, and per-signal range and resolution.
+REQUIRED_MESSAGES = {
+    "PLANT_SYNC": (0x080, "PLANT"), "ECU_COMMAND": (0x090, "ECU"), "PLANT_WHEEL": (0x100, "PLANT"),
+    "PLANT_DEMAND": (0x110, "PLANT"), "PLANT_ENGINE": (0x120, "PLANT"),
+    "PLANT_CVT": (0x130, "PLANT"), "ECU_STATUS": (0x190, "ECU"),
+}
+# signal: (message, must cover [lo, hi], coarsest allowed resolution or None, must be signed)
+REQUIRED_SIGNALS = {
+    "SyncStep": ("PLANT_SYNC", 0, 2**32 - 1, 1, False),
+    "CmdMotorDisplacement": ("ECU_COMMAND", -1, 1, 1e-4, True),
+    "CmdStepEcho": ("ECU_COMMAND", 0, 2**16 - 1, 1, False),
+    "RearWheelSpeed": ("PLANT_WHEEL", 0, 150, 0.01, None),
+    "VehicleSpeed": ("PLANT_WHEEL", 0, 60, 0.01, None),
+    "WheelTorqueDemand": ("PLANT_DEMAND", -4000, 4000, 0.1, True),
+    "VehicleAccelDemand": ("PLANT_DEMAND", -3, 3, None, True),
+    "EngineSpeed": ("PLANT_ENGINE", 0, 8000, None, None),
+    "EngineGear": ("PLANT_ENGINE", 0, 5, 1, None),
+    "FuelRate": ("PLANT_ENGINE", 0, 20, 0.001, None),
+    "MotorSwashRatio": ("PLANT_CVT", -1, 1, 1e-4, True),
+    "PumpSwashRatio": ("PLANT_CVT", 0, 1, 1e-4, None),
+    "CvtPressure": ("PLANT_CVT", 0, 500, 0.1, None),
+    "PredEffOverall": ("ECU_STATUS", 0, 100, None, None),
+    "PredEffConventional": ("ECU_STATUS", 0, 100, None, None),
+}
+
+
+def test_dbc_has_the_agreed_messages_and_layout(db):
+    assert int(db.dbc.attributes["Baudrate"].value) == 500000
+    assert sorted(n.name for n in db.nodes) == ["ECU", "PLANT"]
+    ids = set()
+    for m in db.messages:
+        assert m.name in REQUIRED_MESSAGES, f"unexpected message {m.name}"
+        assert (m.frame_id, m.senders[0]) == REQUIRED_MESSAGES[m.name], m.name
+        assert not m.is_extended_frame and m.length == 8, m.name
+        assert m.cycle_time == 10, m.name
+        assert m.comment, f"{m.name} needs a comment"
+        assert m.dbc.attributes["GenMsgSendType"].value == 0
+        ids.add(data_id(m))
+        roles = {role(s): s for s in m.signals}
+        crc, counter = roles["Crc"], roles["AliveCounter"]
+        assert (crc.start, crc.length) == (0, 8), m.name
+        assert (counter.start, counter.length, counter.is_signed) == (8, 4, False), m.name
+        for s in m.signals:
+            assert s.byte_order == "little_endian", s.name
+            assert s.comment, f"{m.name}.{s.name} needs a comment"
+            assert s.unit, f"{m.name}.{s.name} needs a unit ('-' when dimensionless)"
+            assert s.minimum is not None and s.maximum is not None, s.name
+            lo, hi = raw_bounds(s)
+            span = (-(1 << (s.length - 1)), (1 << (s.length - 1)) - 1) if s.is_signed \
+                else (0, (1 << s.length) - 1)
+            assert span[0] <= lo <= hi <= span[1], f"{s.name}: [min|max] does not fit its bits"
+    assert len(ids) == 7, "E2EDataId values must be unique"
+    assert not any(0x140 <= m.frame_id < 0x180 for m in db.messages), "0x140.. is reserved"
+
+
+@pytest.mark.parametrize("name", sorted(REQUIRED_SIGNALS))
+def test_required_signal_range_and_resolution(db, name):
+    message, lo, hi, resolution, signed = REQUIRED_SIGNALS[name]
+    s = db.get_message_by_name(message).get_signal_by_name(name)
+    assert s.minimum <= lo and s.maximum >= hi, f"{name} must cover [{lo}, {hi}]"
+    if resolution is not None:
+        assert s.scale <= resolution * (1 + 1e-9), f"{name} resolution {s.scale} > {resolution}"
+    if signed is not None:
+        assert s.is_signed == signed, name
+
+
+def test_status_frame_has_one_fault_bit_per_input_and_check(db):
+    status = db.get_message_by_name("ECU_STATUS")
+    inputs = ["Sync", "Wheel", "Demand", "Engine", "Cvt"]
+    checks = ["Timeout", "Crc", "Counter", "Dlc", "Range"]
+    for i, inp in enumerate(inputs):
+        for c, chk in enumerate(checks):
+            s = status.get_signal_by_name(f"Flt{inp}{chk}")
+            assert (s.start, s.length) == (16 + 5 * i + c, 1)
+    assert {str(v) for v in status.get_signal_by_name("EcuState").choices.values()} == {
+        "INIT", "STANDBY", "ACTIVE", "DEGRADED"}
+    reasons = {str(v) for v in status.get_signal_by_name("InactiveReason").choices.values()}
+    assert {"NONE", "NOT_MOVING", "DECELERATING", "NO_GAIN", "CONSTRAINT", "DEGRADED",
+            "INIT"} <= reasons
+
+
+def test_bus_load_is_below_30_percent():
+    load = busload.compute(DBC)
+    assert busload.frame_bits_worst_case(8) == 135  # 47 + 64 + floor(97 / 4)
+    assert busload.frame_bits_worst_case(0) == 55   # 47 + 0 + floor(33 / 4)
+    assert load.bitrate_bit_s == 500000
+    assert len(load.messages) == 7
+    expected = sum(busload.frame_bits_worst_case(m.payload_bytes) * 1000 / m.period_ms
+                   for m in load.messages) / 500000 * 100
+    assert math.isclose(load.load_pct, expected)
+    assert load.load_pct < 30.0, f"worst-case bus load {load.load_pct:.2f} %"
+
+
+# ---------------------------------------------------------------- E2E against Python
+def test_crc_check_value(probe):
+    assert crc8_sae_j1850(b"123456789") == 0x4B
+    assert probe([{"op": "crc8", "data": b"123456789".hex()}])[0]["crc"] == 0x4B
+
+
+def test_protect_writes_what_an_independent_implementation_computes(probe):
+    rng = random.Random(3)
+    cases = []
+    for _ in range(500):
+        payload = bytes(rng.randrange(256) for _ in range(8))
+        cases.append((payload, rng.randrange(1, 0x10000), rng.randrange(16)))
+    replies = probe([{"op": "protect", "data_id": d, "counter": c, "data": p.hex()}
+                     for p, d, c in cases])
+    for (payload, did, counter), reply in zip(cases, replies):
+        assert reply["status"] == "ok"
+        assert bytes.fromhex(reply["data"]) == e2e_protect(payload, did, counter)
+
+
+def test_check_reports_sequence_faults(probe):
+    did = 0x1102
+    base = bytes(range(8))
+    frames = [e2e_protect(base, did, c) for c in (14, 15, 0, 0, 3)]
+    corrupted = bytearray(e2e_protect(base, did, 4))
+    corrupted[6] ^= 1
+    reply = probe([{"op": "check", "data_id": did,
+                    "frames": [f.hex() for f in frames] + [bytes(corrupted).hex(), base[:7].hex()]}])[0]
+    statuses = [(r["status"], r["lost"]) for r in reply["results"]]
+    assert statuses == [("initial", 0), ("ok", 0), ("ok", 0), ("repeated", 0), ("skipped", 2),
+                        ("crc_mismatch", 0), ("wrong_dlc", 0)]
+    assert reply["state"]["lost_frames"] == 2
+
+
+# ---------------------------------------------------------------- codec agreement
+def test_probe_constants_match_the_dbc(db, probe):
+    reply = probe([{"op": "messages"}])[0]
+    assert reply["bitrate"] == 500000
+    by_id = {m["id"]: m for m in reply["messages"]}
+    assert sorted(by_id) == sorted(m.frame_id for m in db.messages)
+    for m in db.messages:
+        c = by_id[m.frame_id]
+        assert (c["name"], c["dlc"], c["cycle_time_ms"], c["data_id"], c["sender"]) == (
+            m.name, m.length, m.cycle_time, data_id(m), m.senders[0])
+        assert c["signal_count"] == len(m.signals)
+        cpp = {s["name"]: s for s in c["signals"]}
+        assert set(cpp) == {s.name for s in m.signals if role(s) != "Crc"}
+        for s in m.signals:
+            if role(s) == "Crc":
+                continue
+            x = cpp[s.name]
+            assert (x["start"], x["length"], x["signed"], x["unit"]) == (
+                s.start, s.length, s.is_signed, s.unit), s.name
+            assert math.isclose(x["factor"], s.scale) and math.isclose(x["offset"], s.offset)
+            assert math.isclose(x["minimum"], s.minimum) and math.isclose(x["maximum"], s.maximum)
+
+
+@pytest.mark.parametrize("real", ["double", "float"])
+def test_cpp_encoded_frames_decode_in_cantools(db, probe, real):
+    rng = random.Random(f"cpp->cantools/{real}")
+    covered = set()
+    for m in db.messages:
+        sets = random_values(m, rng, SAMPLES_PER_MESSAGE, jitter=True)
+        replies = probe([{"op": "encode", "message": m.name, "signals": v, "real": real}
+                         for v in sets])
+        for values, reply in zip(sets, replies):
+            assert reply["status"] == "ok", (m.name, values, reply)
+            assert reply["id"] == m.frame_id and reply["dlc"] == 8
+            data = bytes.fromhex(reply["data"])
+            decoded = db.decode_message(m.frame_id, data, decode_choices=False)
+            crc_name = next(s.name for s in m.signals if role(s) == "Crc")
+            assert decoded[crc_name] == e2e_crc(data, data_id(m)), m.name
+            for s in m.signals:
+                if role(s) == "Crc":
+                    continue
+                covered.add((m.name, s.name))
+                # Rounding to the nearest raw value: within half an LSB in double; the ECU's
+                # float arithmetic may land on the neighbouring raw value, so one LSB there.
+                tol = (0.5 if real == "double" else 1.0) * lsb(s) * (1 + 1e-6)
+                assert close(decoded[s.name], values[s.name], tol), (
+                    m.name, s.name, values[s.name], decoded[s.name])
+    assert covered == {(m.name, s.name) for m in db.messages for s in m.signals
+                       if role(s) != "Crc"}
+
+
+@pytest.mark.parametrize("real", ["double", "float"])
+def test_cantools_encoded_frames_decode_in_cpp(db, probe, real):
+    rng = random.Random(f"cantools->cpp/{real}")
+    for m in db.messages:
+        crc_name = next(s.name for s in m.signals if role(s) == "Crc")
+        frames = []
+        for values in random_values(m, rng, SAMPLES_PER_MESSAGE, jitter=False):
+            data = bytearray(m.encode({**values, crc_name: 0}, strict=True))
+            data[0] = e2e_crc(bytes(data), data_id(m))
+            frames.append(bytes(data))
+        replies = probe([{"op": "decode", "id": m.frame_id, "data": f.hex(), "real": real}
+                         for f in frames])
+        for data, reply in zip(frames, replies):
+            assert reply["status"] == "ok", (m.name, data.hex(), reply)
+            assert reply["message"] == m.name
+            expected = db.decode_message(m.frame_id, data, decode_choices=False)
+            for s in m.signals:
+                if role(s) == "Crc":
+                    assert reply["crc"] == expected[s.name]
+                    continue
+                got, want = reply["signals"][s.name], expected[s.name]
+                # Same raw value on both sides: only the scaling arithmetic may differ.
+                eps = 1e-9 if real == "double" else 1e-6
+                assert close(got, want, eps * max(1.0, abs(want))), (m.name, s.name, got, want)
+
+
+def test_cpp_rejects_what_cantools_would_refuse(db, probe):
+    wheel = db.get_message_by_name("PLANT_WHEEL")
+    base = {"RearWheelSpeed": 10.0, "VehicleSpeed": 3.0, "WheelAliveCounter": 1}
+    cases = [({**base, "VehicleSpeed": 60.01}, "out_of_range"),
+             ({**base, "RearWheelSpeed": -20.01}, "out_of_range"),
+             ({**base, "WheelAliveCounter": 16}, "out_of_range"),
+             ({**base, "VehicleSpeed": "nan"}, "not_finite"),
+             ({**base, "RearWheelSpeed": "-inf"}, "not_finite")]
+    replies = probe([{"op": "encode", "message": "PLANT_WHEEL", "signals": v} for v, _ in cases])
+    assert [r["status"] for r in replies] == [want for _, want in cases]
+    with pytest.raises(cantools.database.EncodeError):
+        wheel.encode({**base, "VehicleSpeed": 60.01, "WheelCrc": 0}, strict=True)
+    good = bytearray(wheel.encode({**base, "WheelCrc": 0}))
+    good[0] = e2e_crc(bytes(good), data_id(wheel))
+    bad_crc = bytearray(good)
+    bad_crc[0] ^= 0xFF
+    replies = probe([{"op": "decode", "id": 0x100, "data": bytes(good).hex()},
+                     {"op": "decode", "id": 0x100, "data": bytes(bad_crc).hex()},
+                     {"op": "decode", "id": 0x100, "data": bytes(good[:7]).hex()},
+                     {"op": "decode", "id": 0x140, "data": bytes(good).hex()}])
+    assert [r["status"] for r in replies] == ["ok", "crc_mismatch", "wrong_dlc", "unknown_id"]
+
+
+# ---------------------------------------------------------------- generated files are current
+def test_regenerating_the_codec_is_byte_identical(tmp_path):
+    out = tmp_path / "messages.hpp"
+    done = subprocess.run([PYTHON, str(SOURCE_DIR / "can_dbc" / "gen_codec.py"),
+                           "--dbc", str(DBC), "--output", str(out)],
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    committed = SOURCE_DIR / "firmware" / "include" / "hhv" / "can" / "messages.hpp"
+    assert out.read_bytes() == committed.read_bytes(), (
+        "messages.hpp is stale: run .venv/bin/python can_dbc/gen_codec.py and commit it")
+
+
+def test_docs_tables_are_current():
+    done = subprocess.run([PYTHON, str(SOURCE_DIR / "can_dbc" / "dbc2md.py"), "--check"],
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+
+
+# ---------------------------------------------------------------- bad input: one line, no traceback
+@pytest.mark.parametrize("script", ["gen_codec.py", "busload.py", "dbc2md.py"])
+def test_scripts_report_a_missing_dbc_in_one_line(tmp_path, script):
+    done = subprocess.run([PYTHON, str(SOURCE_DIR / "can_dbc" / script),
+                           "--dbc", str(tmp_path / "missing.dbc")] +
+                          (["--output", str(tmp_path / "x")] if script != "busload.py" else []),
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode != 0
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1 and "missing.dbc" in lines[0] and "Traceback" not in done.stderr
+
+
+def test_generator_refuses_a_dbc_that_breaks_the_contract(tmp_path):
+    broken = tmp_path / "broken.dbc"
+    text = DBC.read_text()
+    broken.write_text(text.replace("SG_ WheelCrc : 0|8@1+", "SG_ WheelCrc : 56|8@1+"))
+    done = subprocess.run([PYTHON, str(SOURCE_DIR / "can_dbc" / "gen_codec.py"), "--dbc",
+                           str(broken), "--output", str(tmp_path / "m.hpp")],
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 2
+    assert done.stderr.count("\n") == 1 and "WheelCrc" in done.stderr
+    assert not (tmp_path / "m.hpp").exists()
+
+
+def test_probe_reports_a_malformed_request_in_one_line():
+    done = subprocess.run([str(PROBE)], input='{"op":"encode","message":"NOPE"}\n',
+                          capture_output=True, text=True, timeout=60)
+    assert done.returncode == 2
+    assert done.stderr.count("\n") == 1 and "NOPE" in done.stderr
