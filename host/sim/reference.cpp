@@ -9,9 +9,9 @@
 
 namespace hhv::sim {
 
-ReferenceResult run_reference(const Cycle& cycle, ReferenceAlgorithm algorithm) {
+ReferenceResult run_reference(const Cycle& cycle, ReferenceAlgorithm algorithm,
+                              const hhv::model::Calibration<double>& cal) {
   using namespace hhv::model;
-  const Calibration<double> cal{};
   const BsfcPolynomial<double> bsfc = scaled_bsfc_polynomial(cal);
   const std::vector<double> accel = backward_difference_acceleration(cycle);
   ReferenceResult r;

@@ -6,6 +6,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "hhv/model/calibration.hpp"
 #include "sim/cycle.hpp"
 
 namespace hhv::sim {
@@ -45,7 +46,9 @@ struct ReferenceResult {
 
 /// Runs both vehicles over `cycle` (speeds in m/s as the caller converted them; the thesis'
 /// preprocessing uses kThesisMphToMs and the backward-difference acceleration).
-ReferenceResult run_reference(const Cycle& cycle, ReferenceAlgorithm algorithm);
+/// `cal` defaults to the thesis' Ranger 1997 (Appendix A).
+ReferenceResult run_reference(const Cycle& cycle, ReferenceAlgorithm algorithm,
+                              const hhv::model::Calibration<double>& cal = {});
 
 /// The JSON object of `hhv reference --json`.
 nlohmann::json to_json(const ReferenceResult& r);

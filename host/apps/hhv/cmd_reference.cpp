@@ -4,6 +4,9 @@
 #include <fstream>
 #include <iostream>
 #include <string>
+#include <vector>
+
+#include "hhv/model/model.hpp"
 
 #include "apps/hhv/commands.hpp"
 #include "sim/cycle.hpp"
@@ -17,7 +20,39 @@ struct ReferenceOptions {
   std::string algorithm = "thesis";
   bool json = false;
   std::string samples_csv;
+  std::vector<double> profile;  // v, a
+  int profile_points = 101;
+  std::string psi = "appendix-a";
 };
+
+hhv::model::Calibration<double> calibration_for(const ReferenceOptions& o) {
+  hhv::model::Calibration<double> cal{};
+  cal.psi_from_max_wheel_torque = o.psi == "max-wheel-torque";
+  return cal;
+}
+
+// Efficiency against α̂m at one (v, v̇): the data behind Figures 4-9 … 4-11.
+int print_profile(const ReferenceOptions& o) {
+  using namespace hhv::model;
+  const Calibration<double> cal = calibration_for(o);
+  const auto bsfc = scaled_bsfc_polynomial(cal);
+  const double v = o.profile[0], a = o.profile[1];
+  std::printf("# efficiency profile at v = %g m/s, a = %g m/s^2 (Figures 4-9 to 4-11)\n", v, a);
+  std::printf("alpha_hat_m,efficiency,drivetrain_efficiency,engine_efficiency,eta_tp,eta_vp,"
+              "eta_tm,eta_vm,engine_speed_rad_s,engine_torque_Nm,g1,g2,g3,h,feasible\n");
+  const int n = o.profile_points < 2 ? 2 : o.profile_points;
+  for (int i = 0; i < n; ++i) {
+    const double alpha = double(i) / double(n - 1);
+    const auto e = evaluate(cal, bsfc, v, a, alpha);
+    std::printf("%.4f,%.6f,%.6f,%.6f,%.4f,%.4f,%.4f,%.4f,%.3f,%.3f,%.4g,%.4g,%.4g,%.6g,%d\n", alpha,
+                e.overall_efficiency, e.drivetrain_efficiency, e.engine_efficiency,
+                e.pump_torque_efficiency, e.pump_volumetric_efficiency,
+                e.motor_torque_efficiency, e.motor_volumetric_efficiency, e.engine_speed_rad_s,
+                e.engine_torque_Nm, e.constraint_g[0], e.constraint_g[1], e.constraint_g[2],
+                e.constraint_h, e.engine_feasible() ? 1 : 0);
+  }
+  return 0;
+}
 
 int write_samples(const sim::ReferenceResult& r, const std::string& path) {
   std::ofstream out(path);
@@ -56,7 +91,20 @@ Command add_reference_command(CLI::App& app) {
       ->capture_default_str();
   sub->add_flag("--json", opt->json, "Print the result as one JSON object");
   sub->add_option("--samples", opt->samples_csv, "Write the per-sample history to this CSV file");
+  sub->add_option("--profile", opt->profile,
+                  "Instead of a cycle: print efficiency against alpha_hat_m at V,A (m/s, m/s^2)")
+      ->expected(2)
+      ->delimiter(',');
+  sub->add_option("--psi", opt->psi,
+                  "What-if: appendix-a (default, psi from the present wheel torque) or "
+                  "max-wheel-torque (Eq. 2.39 read literally: psi = psi_max = 0.5)")
+      ->check(CLI::IsMember({"appendix-a", "max-wheel-torque"}))
+      ->capture_default_str();
+  sub->add_option("--points", opt->profile_points, "Points of --profile over [0, 1]")
+      ->check(CLI::Range(2, 100001))
+      ->capture_default_str();
   return {sub, [opt]() {
+            if (!opt->profile.empty()) return print_profile(*opt);
             sim::Cycle cycle;
             try {
               cycle = sim::resolve_cycle(opt->cycle, sim::kThesisMphToMs);
@@ -66,7 +114,7 @@ Command add_reference_command(CLI::App& app) {
             }
             const auto algorithm = opt->algorithm == "optimal" ? sim::ReferenceAlgorithm::optimal
                                                                : sim::ReferenceAlgorithm::thesis;
-            const sim::ReferenceResult r = sim::run_reference(cycle, algorithm);
+            const sim::ReferenceResult r = sim::run_reference(cycle, algorithm, calibration_for(*opt));
             if (!opt->samples_csv.empty()) {
               if (int rc = write_samples(r, opt->samples_csv)) return rc;
             }

@@ -82,6 +82,12 @@ struct Calibration {
   Real hydraulic_path_ratio = Real(0.12); ///< ξh
   Real cvt_to_spur_ratio = Real(2.31);    ///< ξ2
   Real differential_ratio = Real(3.55);   ///< ξd
+  /// ψmax = 0.5 (Section 3.2.3), from which Eq. 3.3 sets ξ2.
+  Real psi_max = Real(0.5);
+  /// false (default, Appendix A): ψ = ξ2 ξd P Vmmax / (2 Tw) with the present wheel torque.
+  /// true (the text's Eq. 2.39 read literally): ψ with the maximum wheel torque, which by
+  /// Eq. 3.3's construction of ξ2 is the constant ψmax. A what-if for docs/thesis-notes.md only.
+  bool psi_from_max_wheel_torque = false;
   Real gear_ratios[5] = {Real(2.47), Real(1.87), Real(1.47), Real(1.00), Real(0.75)};
   /// Upper vehicle speed of gears 1–4 (m/s); gear g is used while v ≤ gear_upshift_speed_m_s[g-1].
   Real gear_upshift_speed_m_s[4] = {Real(4.47), Real(8.49), Real(12.5), Real(17.5)};

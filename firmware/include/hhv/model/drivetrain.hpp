@@ -61,8 +61,10 @@ Shaft<Real> cvt_output(const Calibration<Real>& cal, Shaft<Real> pump_shaft,
 
 /// CVT torque ratio ψ = ξ2 ξd P Vmmax / (2 Tw) (Eq. 2.39 with the present wheel torque, as
 /// Appendix A codes it and as Eq. 2.37 requires; Eq. 2.39 prints the maximum wheel torque).
+/// With `psi_from_max_wheel_torque` it returns the constant ψmax (Eqs. 2.39 and 3.3).
 template <typename Real>
 Real cvt_torque_ratio(const Calibration<Real>& cal, Real wheel_torque_Nm) {
+  if (cal.psi_from_max_wheel_torque) return cal.psi_max;  // Eq. 2.39 with Tw,max, Eq. 3.3
   return cal.cvt_to_spur_ratio * cal.differential_ratio * cal.working_pressure_Pa *
          cal.motor_max_displacement_m3_rad / (Real(2) * wheel_torque_Nm);  // Eq. 2.39
 }
