@@ -1,0 +1,97 @@
+// The in-process loopback CAN bus: one mutex guards the hub and every endpoint's queue, so
+// frames reach all other endpoints in the order they were sent.
+#include "can/loopback_bus.hpp"
+
+#include <algorithm>
+#include <utility>
+
+namespace hhv::can {
+
+LoopbackHub::LoopbackHub(std::size_t queue_capacity)
+    : queue_capacity_(queue_capacity == 0 ? 1 : queue_capacity), clock_(&monotonic_us) {}
+
+std::unique_ptr<LoopbackEndpoint> LoopbackHub::connect() {
+  std::unique_ptr<LoopbackEndpoint> endpoint(new LoopbackEndpoint(*this));
+  std::lock_guard lock(mutex_);
+  endpoints_.push_back(endpoint.get());
+  return endpoint;
+}
+
+void LoopbackHub::set_clock(std::function<std::uint64_t()> clock) {
+  std::lock_guard lock(mutex_);
+  clock_ = clock ? std::move(clock) : std::function<std::uint64_t()>(&monotonic_us);
+}
+
+void LoopbackHub::inject_error_frame(const Frame& error_class) {
+  deliver(nullptr, error_class, true);
+}
+
+std::size_t LoopbackHub::endpoint_count() const {
+  std::lock_guard lock(mutex_);
+  return endpoints_.size();
+}
+
+bool LoopbackHub::deliver(const LoopbackEndpoint* sender, const Frame& frame, bool error_frame) {
+  std::lock_guard lock(mutex_);
+  if (sender != nullptr && sender->shut_down_) return false;
+  const ReceivedFrame received{frame, clock_(), error_frame};
+  for (LoopbackEndpoint* endpoint : endpoints_) {
+    if (endpoint == sender || endpoint->shut_down_) continue;
+    if (endpoint->queue_.size() >= queue_capacity_) {
+      ++endpoint->counters_.dropped;
+      continue;
+    }
+    endpoint->queue_.push_back(received);
+    endpoint->ready_.notify_one();
+  }
+  return true;
+}
+
+void LoopbackHub::disconnect(LoopbackEndpoint* endpoint) {
+  std::lock_guard lock(mutex_);
+  endpoints_.erase(std::remove(endpoints_.begin(), endpoints_.end(), endpoint), endpoints_.end());
+}
+
+LoopbackEndpoint::~LoopbackEndpoint() { hub_.disconnect(this); }
+
+bool LoopbackEndpoint::send(const Frame& frame) {
+  if (!hub_.deliver(this, frame, false)) return false;
+  std::lock_guard lock(hub_.mutex_);
+  ++counters_.sent;
+  return true;
+}
+
+std::optional<ReceivedFrame> LoopbackEndpoint::receive(std::chrono::microseconds timeout) {
+  std::unique_lock lock(hub_.mutex_);
+  if (queue_.empty() && !shut_down_ && timeout.count() > 0) {
+    ready_.wait_for(lock, timeout, [this] { return !queue_.empty() || shut_down_; });
+  }
+  if (queue_.empty() || shut_down_) return std::nullopt;
+  ReceivedFrame received = queue_.front();
+  queue_.pop_front();
+  if (received.error_frame) {
+    ++counters_.error_frames;
+  } else {
+    ++counters_.received;
+  }
+  return received;
+}
+
+void LoopbackEndpoint::shutdown() {
+  std::lock_guard lock(hub_.mutex_);
+  shut_down_ = true;
+  queue_.clear();
+  ready_.notify_all();
+}
+
+BusCounters LoopbackEndpoint::counters() const {
+  std::lock_guard lock(hub_.mutex_);
+  return counters_;
+}
+
+std::size_t LoopbackEndpoint::pending() const {
+  std::lock_guard lock(hub_.mutex_);
+  return queue_.size();
+}
+
+}  // namespace hhv::can
