@@ -1,0 +1,187 @@
+// The controller's pure core, free of CAN types: one fixed step from Inputs to Outputs —
+// plausibility, supervision, gating, the α̂m optimisation of the thesis model, command shaping.
+#pragma once
+#include <cstdint>
+
+#include "hhv/control/calibration.hpp"
+#include "hhv/control/command_shaper.hpp"
+#include "hhv/control/grow_only.hpp"
+#include "hhv/control/signals.hpp"
+#include "hhv/control/supervisor.hpp"
+#include "hhv/model/model.hpp"
+
+namespace hhv::control {
+
+/// Physical ranges the core accepts for each input value (the DBC's [min, max], in SI units);
+/// a value outside, NaN or infinite is a range fault of its input.
+template <typename Real>
+struct PlausibleRanges {
+  Real wheel_speed_rad_s[2] = {Real(-20), Real(200)};           ///< RearWheelSpeed
+  Real vehicle_speed_m_s[2] = {Real(-5), Real(60)};             ///< VehicleSpeed
+  Real wheel_torque_demand_Nm[2] = {Real(-4000), Real(4000)};   ///< WheelTorqueDemand
+  Real vehicle_accel_demand_m_s2[2] = {Real(-10), Real(10)};    ///< VehicleAccelDemand
+  Real engine_speed_rad_s[2] = {Real(0), Real(8000.0 * 3.14159265358979323846 / 30.0)};  ///< 8000 rpm
+  Real engine_torque_Nm[2] = {Real(-200), Real(600)};           ///< EngineTorque
+  Real fuel_rate_g_s[2] = {Real(0), Real(20)};                  ///< FuelRate
+  Real displacement[2] = {Real(-1), Real(1)};                   ///< MotorSwashRatio, PumpSwashRatio
+  Real cvt_pressure_Pa[2] = {Real(0), Real(500e5)};             ///< CvtPressure (500 bar)
+  std::uint8_t max_gear = 5;                                    ///< EngineGear
+};
+
+/// The core's memory between steps. Zero-initialise one per controller; no heap.
+template <typename Real>
+struct CoreState {
+  SupervisorState supervisor{};  ///< state machine
+  ShaperState<Real> shaper{};    ///< hysteresis latch and rate-limited command
+  std::uint32_t steps = 0;       ///< grow-only: steps run
+  std::uint32_t implausible_values[kInputCount] = {};  ///< grow-only: steps with a range fault
+                                                        ///< the core found (NaN, inf, out of range)
+};
+
+namespace detail {
+
+/// True if lo ≤ x ≤ hi (false for NaN). Cost: O(1).
+template <typename Real>
+constexpr bool within(Real x, const Real (&range)[2]) noexcept {
+  return x >= range[0] && x <= range[1];
+}
+
+}  // namespace detail
+
+/// Range-checks the values of every received input; returns the fault::kRange bits to add, per
+/// input. Cost: 11 comparisons pairs.
+template <typename Real>
+InputFaults implausible_inputs(const Inputs<Real>& in) noexcept {
+  const PlausibleRanges<Real> r{};
+  InputFaults f{};
+  auto mark = [&f](InputId id, bool ok) {
+    if (!ok) f.mask[index_of(id)] = static_cast<std::uint8_t>(f.mask[index_of(id)] | fault::kRange);
+  };
+  mark(InputId::wheel, detail::within(in.wheel_speed_rad_s, r.wheel_speed_rad_s) &&
+                           detail::within(in.vehicle_speed_m_s, r.vehicle_speed_m_s));
+  mark(InputId::demand, detail::within(in.wheel_torque_demand_Nm, r.wheel_torque_demand_Nm) &&
+                            detail::within(in.vehicle_accel_demand_m_s2, r.vehicle_accel_demand_m_s2));
+  mark(InputId::engine, in.gear <= r.max_gear &&
+                            detail::within(in.engine_speed_rad_s, r.engine_speed_rad_s) &&
+                            detail::within(in.engine_torque_Nm, r.engine_torque_Nm) &&
+                            detail::within(in.fuel_rate_g_s, r.fuel_rate_g_s));
+  mark(InputId::cvt, detail::within(in.motor_displacement_measured, r.displacement) &&
+                         detail::within(in.pump_displacement_measured, r.displacement) &&
+                         detail::within(in.cvt_pressure_Pa, r.cvt_pressure_Pa));
+  return f;
+}
+
+/// One fixed control step of the pure core.
+///  1. Range-checks the values of received inputs (NaN/inf/out of range → range fault).
+///  2. Supervises (supervisor.hpp's table): INIT, STANDBY/ACTIVE, DEGRADED.
+///  3. In STANDBY/ACTIVE, gates: the CVT may engage only when the wheel speed exceeds
+///     min_wheel_speed_rad_s, the wheel torque demand exceeds min_wheel_torque_Nm and a gear
+///     (1..5) is in; then chooses α̂m* by maximising the overall efficiency Η (Eq. 2.54)
+///     subject to g1–g3 and 0 ≤ α̂m ≤ 1 (Eqs. 3.7–3.9) with the calibrated algorithm.
+///  4. Shapes the command (hysteresis, deadband, rate limit; ramp to 0 in INIT/DEGRADED).
+///  5. Predicts Η at the commanded α̂m and at α̂m = 0; sets ACTIVE/STANDBY from the command.
+/// Writes every field of `out`. Cost: with Algorithm::optimal one optimise_at_wheel
+/// (1 + coarse_points + golden_iterations + 2 evaluations, 27 by default) plus at most one
+/// evaluation for the prediction; no model evaluation in INIT, DEGRADED or when gated off.
+template <typename Real>
+void core_step(const ControllerCalibration<Real>& cal, const hhv::model::BsfcPolynomial<Real>& bsfc,
+               const Inputs<Real>& in, CoreState<Real>& st, Outputs<Real>& out) noexcept {
+  count_up(st.steps);
+  // 1. Plausibility of the values of the inputs that have delivered one.
+  InputValidity validity[kInputCount];
+  const InputFaults implausible = implausible_inputs(in);
+  for (std::uint8_t i = 0; i < kInputCount; ++i) {
+    validity[i] = in.validity[i];
+    if (validity[i].received && implausible.mask[i] != 0U) {
+      validity[i].faults = static_cast<std::uint8_t>(validity[i].faults | implausible.mask[i]);
+      validity[i].valid = false;
+      count_up(st.implausible_values[i]);
+    }
+    out.faults.mask[i] = validity[i].faults;
+  }
+  // 2. Fault and recovery transitions.
+  const State state = supervise(st.supervisor, health_of(validity), cal.recovery_good_steps);
+  out.good_step_run = st.supervisor.good_step_run;
+  out.sync_step_echo = in.sync_step;
+  out.command_valid = state != State::init;
+  out.optimum_motor_displacement = Real(0);
+  out.prediction_valid = false;
+  out.predicted_overall_efficiency = Real(0);
+  out.predicted_conventional_efficiency = Real(0);
+  out.predicted_gain = Real(0);
+  out.model_evaluations = 0;
+
+  ShaperRequest<Real> request{};
+  if (state == State::init || state == State::degraded) {
+    request.ramp_to_zero = true;
+    out.inactive_reason = state == State::init ? InactiveReason::init : InactiveReason::degraded;
+    out.motor_displacement_command = shape_command(cal, st.shaper, request);
+    out.target_motor_displacement = st.shaper.target;
+    out.state = state_after_command(st.supervisor, out.motor_displacement_command);
+    return;
+  }
+  request.ramp_to_zero = false;
+  // 3. Gating (the thesis: α̂m = 0 when stationary or decelerating, Section 3.3.2).
+  const Real w = in.wheel_speed_rad_s;
+  const Real torque = in.wheel_torque_demand_Nm;
+  hhv::model::Choice<Real> choice{};
+  bool ran = false;
+  if (!(w > cal.min_wheel_speed_rad_s)) {
+    out.inactive_reason = InactiveReason::not_moving;
+  } else if (!(torque > cal.min_wheel_torque_Nm)) {
+    out.inactive_reason = InactiveReason::decelerating;
+  } else if (in.gear < 1U || in.gear > 5U) {
+    out.inactive_reason = InactiveReason::constraint;  // neutral: no mechanical path to split
+  } else {
+    const Real xi = hhv::model::gear_ratio(cal.model, static_cast<int>(in.gear));
+    choice = cal.algorithm == Algorithm::thesis
+                 ? hhv::model::thesis_choice_at_wheel(cal.model, bsfc, w, torque, xi)
+                 : hhv::model::optimise_at_wheel(cal.model, bsfc, w, torque, xi, cal.optimiser);
+    ran = true;
+    out.model_evaluations = choice.evaluations;
+    const bool conventional_feasible = choice.conventional.engine_feasible();
+    const Real eta_star = choice.at_choice.overall_efficiency;
+    const Real eta_0 = conventional_feasible ? choice.conventional.overall_efficiency : Real(0);
+    const bool chosen_feasible = choice.at_choice.engine_feasible();
+    out.optimum_motor_displacement = choice.motor_displacement_ratio;
+    out.predicted_gain = eta_star - eta_0;
+    request.allowed = chosen_feasible;
+    request.optimum = choice.motor_displacement_ratio;
+    request.predicted_gain = out.predicted_gain;
+    if (!chosen_feasible || !is_finite(choice.motor_displacement_ratio) || !is_finite(eta_star)) {
+      out.inactive_reason = InactiveReason::constraint;
+    } else if (!(choice.motor_displacement_ratio > Real(0))) {
+      out.inactive_reason = InactiveReason::no_gain;
+    } else {
+      out.inactive_reason = InactiveReason::none;  // refined after the hysteresis below
+    }
+  }
+  // 4. Hysteresis, deadband, rate limit.
+  out.motor_displacement_command = shape_command(cal, st.shaper, request);
+  out.target_motor_displacement = st.shaper.target;
+  if (ran && out.inactive_reason == InactiveReason::none && !st.shaper.engaged) {
+    out.inactive_reason = InactiveReason::no_gain;  // the gain does not beat the hysteresis
+  }
+  // 5. Predictions at the commanded α̂m and at α̂m = 0.
+  if (ran) {
+    const Real cmd = out.motor_displacement_command;
+    Real eta_cmd = choice.conventional.overall_efficiency;
+    if (cmd == choice.motor_displacement_ratio) {
+      eta_cmd = choice.at_choice.overall_efficiency;
+    } else if (cmd > Real(0)) {
+      const Real xi = hhv::model::gear_ratio(cal.model, static_cast<int>(in.gear));
+      eta_cmd = hhv::model::evaluate_at_wheel(cal.model, bsfc, w, torque, xi, cmd)
+                    .overall_efficiency;
+      ++out.model_evaluations;
+    }
+    const Real eta_conv = choice.conventional.overall_efficiency;
+    if (is_finite(eta_cmd) && is_finite(eta_conv)) {
+      out.prediction_valid = true;
+      out.predicted_overall_efficiency = clamp_finite(eta_cmd, Real(0), Real(1));
+      out.predicted_conventional_efficiency = clamp_finite(eta_conv, Real(0), Real(1));
+    }
+  }
+  out.state = state_after_command(st.supervisor, out.motor_displacement_command);
+}
+
+}  // namespace hhv::control

@@ -1,0 +1,15 @@
+// Grow-only fault counters: incremented on each event, saturating at 2^32 − 1, never reset,
+// so a reader can take differences between two snapshots (libcanard style).
+#pragma once
+#include <cstdint>
+
+namespace hhv::control {
+
+/// Adds one to a grow-only counter; stays at 2^32 − 1 once there. Returns nothing. Cost: O(1).
+constexpr void count_up(std::uint32_t& counter) noexcept {
+  if (counter != 0xFFFFFFFFU) {
+    ++counter;
+  }
+}
+
+}  // namespace hhv::control

@@ -1,0 +1,176 @@
+// Supervision of each received input message: DLC, E2E CRC and alive counter, decoding with the
+// DBC's range check, freshness (timeout), and grow-only fault counters (libcanard style).
+#pragma once
+#include <cstdint>
+
+#include "hhv/can/e2e.hpp"
+#include "hhv/can/frame.hpp"
+#include "hhv/can/messages.hpp"
+#include "hhv/control/calibration.hpp"
+#include "hhv/control/grow_only.hpp"
+#include "hhv/control/signals.hpp"
+
+namespace hhv::control {
+
+/// What became of one received frame.
+enum class FrameResult : std::uint8_t {
+  accepted = 0,          ///< valid: its values are now the freshest of their input
+  ignored = 1,           ///< a DBC message the ECU does not receive (ECU_COMMAND, ECU_STATUS)
+  unknown_id = 2,        ///< no message of the DBC has this identifier; dropped, counted
+  wrong_dlc = 3,         ///< DLC is not 8; dropped, dlc fault
+  crc_mismatch = 4,      ///< E2E CRC mismatch; dropped, crc fault
+  counter_repeated = 5,  ///< alive counter did not advance (stale frame); dropped, counter fault
+  counter_skipped = 6,   ///< alive counter jumped (frames lost); dropped, counter fault
+  out_of_range = 7,      ///< a signal outside its DBC range or an undefined enum; dropped, range fault
+};
+
+/// Name of a frame result. Returns a static string. Cost: one switch.
+constexpr const char* to_string(FrameResult result) noexcept {
+  switch (result) {
+    case FrameResult::accepted: return "accepted";
+    case FrameResult::ignored: return "ignored";
+    case FrameResult::unknown_id: return "unknown_id";
+    case FrameResult::wrong_dlc: return "wrong_dlc";
+    case FrameResult::crc_mismatch: return "crc_mismatch";
+    case FrameResult::counter_repeated: return "counter_repeated";
+    case FrameResult::counter_skipped: return "counter_skipped";
+    case FrameResult::out_of_range: return "out_of_range";
+  }
+  return "?";
+}
+
+/// Grow-only fault counters of one input (saturate at 2^32 − 1, never reset).
+struct InputCounters {
+  std::uint32_t accepted_frames = 0;  ///< valid frames taken
+  std::uint32_t timeouts = 0;         ///< times the input became lost (one per episode)
+  std::uint32_t crc_errors = 0;       ///< frames dropped for a CRC mismatch
+  std::uint32_t counter_errors = 0;   ///< frames dropped for a repeated or skipped counter
+  std::uint32_t dlc_errors = 0;       ///< frames dropped for a DLC other than 8
+  std::uint32_t range_errors = 0;     ///< frames dropped by the range check, plus steps whose
+                                      ///< value the core found non-finite or implausible
+};
+
+/// Supervises the five input messages. Plain data, no heap; one instance per controller.
+class InputMonitor {
+ public:
+  /// A monitor that has seen nothing; timeouts count from the first time it is given.
+  /// Cost: O(1).
+  constexpr InputMonitor() noexcept = default;
+
+  /// Checks one frame of input `id` received at `now_us` — DLC, E2E (CRC, counter), then the
+  /// codec's decode (range) — and, if it is valid, writes the decoded message to `msg` and marks
+  /// the input fresh. On any fault `msg` is untouched, the fault bit is kept until the next
+  /// evaluate() and the input's counter grows. Returns what became of the frame.
+  /// Cost: 18 CRC table look-ups plus the decode's bit reads; no heap.
+  template <typename Msg>
+  FrameResult accept(InputId id, const hhv::can::Frame& frame, std::uint64_t now_us,
+                     Msg& msg) noexcept {
+    note_time(now_us);
+    Channel& ch = channels_[index_of(id)];
+    const hhv::can::E2eCheck check = hhv::can::e2e::check(frame, Msg::kDataId, ch.e2e);
+    switch (check.status) {
+      case hhv::can::E2eStatus::wrong_dlc:
+        return fail(ch, fault::kDlc, ch.counters.dlc_errors, FrameResult::wrong_dlc);
+      case hhv::can::E2eStatus::crc_mismatch:
+        return fail(ch, fault::kCrc, ch.counters.crc_errors, FrameResult::crc_mismatch);
+      case hhv::can::E2eStatus::repeated:
+        return fail(ch, fault::kCounter, ch.counters.counter_errors,
+                    FrameResult::counter_repeated);
+      case hhv::can::E2eStatus::skipped:
+        return fail(ch, fault::kCounter, ch.counters.counter_errors,
+                    FrameResult::counter_skipped);
+      case hhv::can::E2eStatus::ok:
+      case hhv::can::E2eStatus::initial:
+      case hhv::can::E2eStatus::bad_counter:  // protect() only; cannot come from check()
+        break;
+    }
+    Msg decoded{};
+    const hhv::can::Status status = hhv::can::decode(frame, decoded);
+    if (status != hhv::can::Status::ok) {
+      // CRC and DLC already passed, so this is the range (or enum value) check.
+      return fail(ch, fault::kRange, ch.counters.range_errors, FrameResult::out_of_range);
+    }
+    msg = decoded;
+    ch.received = true;
+    ch.timed_out = false;
+    ch.last_valid_us = now_us;
+    count_up(ch.counters.accepted_frames);
+    return FrameResult::accepted;
+  }
+
+  /// Records a range fault found after decoding (e.g. a non-finite value given to the core).
+  /// Cost: O(1).
+  void report_range_fault(InputId id) noexcept {
+    Channel& ch = channels_[index_of(id)];
+    ch.pending_faults = static_cast<std::uint8_t>(ch.pending_faults | fault::kRange);
+    count_up(ch.counters.range_errors);
+  }
+
+  /// The validity of every input at `now_us`, for one control step: the faults seen since the
+  /// previous call plus a timeout for each input whose latest valid frame (or, never received,
+  /// the first time the monitor was given) is more than its timeout old. Entering a timeout
+  /// counts once and forgets the E2E counter, so the next frame starts a new sequence. Clears
+  /// the pending faults. Cost: kInputCount iterations, O(1) each.
+  void evaluate(const InputTimeouts& timeouts, std::uint64_t now_us,
+                InputValidity (&out)[kInputCount]) noexcept {
+    note_time(now_us);
+    for (std::uint8_t i = 0; i < kInputCount; ++i) {
+      Channel& ch = channels_[i];
+      const std::uint64_t since = ch.received ? ch.last_valid_us : start_us_;
+      const std::uint64_t age = now_us > since ? now_us - since : 0U;
+      std::uint8_t faults = ch.pending_faults;
+      if (age > timeouts.timeout_us[i]) {
+        faults = static_cast<std::uint8_t>(faults | fault::kTimeout);
+        if (!ch.timed_out) {
+          ch.timed_out = true;
+          count_up(ch.counters.timeouts);
+          hhv::can::e2e::reset(ch.e2e);
+        }
+      }
+      out[i].received = ch.received;
+      out[i].age_us = age;
+      out[i].faults = faults;
+      out[i].valid = ch.received && faults == fault::kNone;
+      ch.pending_faults = fault::kNone;
+    }
+  }
+
+  /// The grow-only counters of input `id`. Cost: O(1).
+  const InputCounters& counters(InputId id) const noexcept {
+    return channels_[index_of(id)].counters;
+  }
+  /// The E2E receiver state of input `id` (its own counters included). Cost: O(1).
+  const hhv::can::E2eReceiverState& e2e_state(InputId id) const noexcept {
+    return channels_[index_of(id)].e2e;
+  }
+
+ private:
+  struct Channel {
+    hhv::can::E2eReceiverState e2e{};
+    InputCounters counters{};
+    std::uint64_t last_valid_us = 0;
+    std::uint8_t pending_faults = fault::kNone;
+    bool received = false;
+    bool timed_out = false;
+  };
+
+  static FrameResult fail(Channel& ch, std::uint8_t bit, std::uint32_t& counter,
+                          FrameResult result) noexcept {
+    ch.pending_faults = static_cast<std::uint8_t>(ch.pending_faults | bit);
+    count_up(counter);
+    return result;
+  }
+
+  void note_time(std::uint64_t now_us) noexcept {
+    if (!started_) {
+      started_ = true;
+      start_us_ = now_us;
+    }
+  }
+
+  Channel channels_[kInputCount]{};
+  std::uint64_t start_us_ = 0;
+  bool started_ = false;
+};
+
+}  // namespace hhv::control
