@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
-# Writes a vector for the vector runner (docs/mcu.md): `eval` records from an EPA drive cycle
-# (mph x 0.45, backward-difference acceleration, as Appendix B) and hand-picked hard points.
+# Writes a vector for the vector runner (docs/mcu.md): `eval` or `optimise` records from an EPA
+# drive cycle (mph x 0.45, backward-difference acceleration, as Appendix B) and hard points.
 """Make an input vector for hhv_vector_runner.
 
 Every number is written as the hex float of its float32 rounding, so the float MCU image, the
@@ -62,10 +62,10 @@ def read_epa_cycle(path):
     return samples
 
 
-def cycle_records(samples, every=1, alphas=DEFAULT_ALPHAS):
-    """(t_us, v, a, alpha) for every `every`-th sample and each alpha; a is the backward
-    difference of the whole 1 s schedule (a = 0 at the first sample)."""
-    records = []
+def cycle_points(samples, every=1):
+    """(t_us, v, a) for every `every`-th sample; a is the backward difference of the whole
+    schedule (a = 0 at the first sample)."""
+    points = []
     for i, (t, mph) in enumerate(samples):
         if i % every:
             continue
@@ -75,9 +75,13 @@ def cycle_records(samples, every=1, alphas=DEFAULT_ALPHAS):
         else:
             t0, mph0 = samples[i - 1]
             a = (v - mph0 * MPH_TO_M_S) / (t - t0)
-        for alpha in alphas:
-            records.append((int(round(t * 1e6)), v, a, alpha))
-    return records
+        points.append((int(round(t * 1e6)), v, a))
+    return points
+
+
+def cycle_records(samples, every=1, alphas=DEFAULT_ALPHAS):
+    """`eval` records (t_us, v, a, alpha): each cycle point with each alpha."""
+    return [(t, v, a, alpha) for t, v, a in cycle_points(samples, every) for alpha in alphas]
 
 
 def hard_point_records(start_us):
@@ -86,13 +90,19 @@ def hard_point_records(start_us):
 
 
 def write_vector(out, records, comment=""):
-    """Writes the header and the `eval` records."""
+    """Writes the header and the records: (t_us, v, a, alpha) as `eval`, (t_us, v, a) as
+    `optimise`."""
     out.write("hhv-vector 1\n")
     if comment:
         out.write(f"# {comment}\n")
-    out.write("# t_us eval v_m_s a_m_s2 alpha_m  (float32 values as hex floats)\n")
-    for t_us, v, a, alpha in records:
-        out.write(f"{t_us} eval {hexf(v)} {hexf(a)} {hexf(alpha)}\n")
+    out.write("# t_us eval v_m_s a_m_s2 alpha_m | t_us optimise v_m_s a_m_s2  (float32 hex)\n")
+    for record in records:
+        if len(record) == 4:
+            t_us, v, a, alpha = record
+            out.write(f"{t_us} eval {hexf(v)} {hexf(a)} {hexf(alpha)}\n")
+        else:
+            t_us, v, a = record
+            out.write(f"{t_us} optimise {hexf(v)} {hexf(a)}\n")
 
 
 def main(argv=None):
@@ -101,6 +111,8 @@ def main(argv=None):
     parser.add_argument("--every", type=int, default=1, help="use every N-th second (default 1)")
     parser.add_argument("--alphas", default=",".join(str(a) for a in DEFAULT_ALPHAS),
                         help="comma-separated motor displacement ratios per sample")
+    parser.add_argument("--optimise", action="store_true",
+                        help="write `optimise` records (one per cycle point) instead of `eval`")
     parser.add_argument("--no-hard-points", action="store_true", help="omit the hard points")
     parser.add_argument("-o", "--output", default="-", help="output file (default stdout)")
     args = parser.parse_args(argv)
@@ -113,7 +125,9 @@ def main(argv=None):
     records = []
     if args.cycle:
         try:
-            records = cycle_records(read_epa_cycle(args.cycle), args.every, alphas)
+            samples = read_epa_cycle(args.cycle)
+            records = (cycle_points(samples, args.every) if args.optimise
+                       else cycle_records(samples, args.every, alphas))
         except (OSError, ValueError) as error:
             print(f"make_vector: {error}; give an EPA schedule file", file=sys.stderr)
             return 2

@@ -15,9 +15,6 @@ namespace hhv::mcu {
 template <typename Real>
 class ModelWorkload {
  public:
-  /// Name printed in the output header.
-  static constexpr const char* kName = "model-eval";
-
   /// Builds the default calibration and its BSFC polynomial. Costs ~10 flops.
   ModelWorkload() noexcept : bsfc_(hhv::model::scaled_bsfc_polynomial(calibration_)) {}
 

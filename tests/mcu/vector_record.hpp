@@ -1,5 +1,6 @@
 // One line of a recorded input vector (docs/mcu.md, "Vector format") and its parser:
-// `t_us eval v a alpha_m`, `t_us frame ID#DATA`, `t_us step`, after a `hhv-vector 1` header.
+// `t_us eval v a alpha_m`, `t_us optimise v a`, `t_us frame ID#DATA`, `t_us step`, after a
+// `hhv-vector 1` header.
 #pragma once
 #include <cstdint>
 
@@ -11,7 +12,8 @@ namespace hhv::mcu {
 
 /// What a vector line asks the runner to do.
 enum class RecordKind : std::uint8_t {
-  eval,   ///< evaluate the model at (speed, acceleration, motor displacement ratio)
+  eval,      ///< evaluate the model at (speed, acceleration, motor displacement ratio)
+  optimise,  ///< choose the motor displacement ratio at (speed, acceleration)
   frame,  ///< hand a received CAN frame to the controller
   step,   ///< run one controller step
 };
@@ -21,8 +23,8 @@ template <typename Real>
 struct Record {
   std::uint64_t t_us = 0;  ///< time stamp of the record, microseconds since the vector began
   RecordKind kind = RecordKind::eval;
-  Real vehicle_speed_m_s = Real(0);         ///< eval: v
-  Real vehicle_accel_m_s2 = Real(0);        ///< eval: dv/dt
+  Real vehicle_speed_m_s = Real(0);         ///< eval, optimise: v
+  Real vehicle_accel_m_s2 = Real(0);        ///< eval, optimise: dv/dt
   Real motor_displacement_ratio = Real(0);  ///< eval: α̂m
   hhv::can::Frame frame{};                  ///< frame: the received frame
 };
@@ -34,7 +36,7 @@ enum class LineStatus : std::uint8_t {
   header,       ///< the "hhv-vector 1" header line
   bad_header,   ///< "hhv-vector" with a version this runner does not read
   bad_time,     ///< no decimal microsecond time stamp at the start, or it overflows 64 bits
-  bad_kind,     ///< the word after the time is not eval, frame or step
+  bad_kind,     ///< the word after the time is not eval, optimise, frame or step
   bad_number,   ///< an eval argument is missing or is not a number
   bad_frame,    ///< the frame argument is not ID#DATA with ID ≤ 7FF and ≤ 8 whole bytes
   extra_text,   ///< something follows the last field
@@ -46,8 +48,8 @@ constexpr const char* describe(LineStatus status) noexcept {
   switch (status) {
     case LineStatus::bad_header: return "unsupported vector version (this runner reads 'hhv-vector 1')";
     case LineStatus::bad_time: return "expected a time stamp in whole microseconds first";
-    case LineStatus::bad_kind: return "expected 'eval', 'frame' or 'step' after the time stamp";
-    case LineStatus::bad_number: return "'eval' needs three numbers: speed m/s, acceleration m/s^2, motor displacement ratio";
+    case LineStatus::bad_kind: return "expected 'eval', 'optimise', 'frame' or 'step' after the time stamp";
+    case LineStatus::bad_number: return "'eval' needs three numbers (speed m/s, acceleration m/s^2, motor displacement ratio), 'optimise' the first two";
     case LineStatus::bad_frame: return "'frame' needs ID#DATA: hex id <= 7FF, then 0..8 bytes as hex pairs";
     case LineStatus::extra_text: return "unexpected text after the record's last field";
     default: return "not an error";
@@ -114,6 +116,15 @@ LineStatus parse_line(const char* line, Record<Real>& out) noexcept {
       if (q == nullptr || !at_field_end(q)) return LineStatus::bad_number;
     }
     p = q;
+  } else if (const char* o = match_field(p, "optimise"); o != nullptr) {
+    record.kind = RecordKind::optimise;
+    Real* fields[2] = {&record.vehicle_speed_m_s, &record.vehicle_accel_m_s2};
+    for (Real* field : fields) {
+      o = skip_blanks(o);
+      o = parse_real(o, *field);
+      if (o == nullptr || !at_field_end(o)) return LineStatus::bad_number;
+    }
+    p = o;
   } else if (const char* r = match_field(p, "frame"); r != nullptr) {
     record.kind = RecordKind::frame;
     r = parse_can_frame(skip_blanks(r), record.frame);

@@ -11,6 +11,7 @@
 #include "line_reader.hpp"
 #include "line_writer.hpp"
 #include "model_workload.hpp"
+#include "optimiser_workload.hpp"
 #include "runner_platform.hpp"
 #include "vector_record.hpp"
 
@@ -31,15 +32,18 @@ using hhv::mcu::Record;
 using hhv::mcu::RecordKind;
 namespace platform = hhv::mcu::platform;
 
-/// The workload `eval` records run. Adding the controller workload means adding a second
-/// member for `frame`/`step` records in Runner below (see docs/mcu.md).
+/// The workloads: `eval` records run the model, `optimise` records the optimiser. Adding the
+/// controller workload means one more member in Runner and its `frame`/`step` cases in
+/// run_record (see docs/mcu.md, "Adding the controller").
 using EvalWorkload = hhv::mcu::ModelWorkload<Real>;
+using OptimiseWorkload = hhv::mcu::OptimiserWorkload<Real>;
 
 constexpr const char* kProgram = "hhv_vector_runner";
 
 /// Counts of what the runner did; they only grow.
 struct Counters {
   std::uint32_t eval_records = 0;
+  std::uint32_t optimise_records = 0;
   std::uint32_t frame_records = 0;
   std::uint32_t step_records = 0;
 };
@@ -49,6 +53,7 @@ struct Runner {
   LineReader reader;
   LineWriter out;
   EvalWorkload eval;
+  OptimiseWorkload optimise;
   Counters counters;
   bool report_cycles = false;
   bool have_counter = false;
@@ -72,20 +77,30 @@ std::uint64_t elapsed(std::uint64_t start, std::uint64_t end) {
   return modulus == 0U ? end - start : (end + modulus - start) % modulus;
 }
 
+/// Runs `workload` on `record`, timing only its evaluate(), and prints one line.
+template <typename Workload>
+void run_timed(const Workload& workload, const Record<Real>& record) {
+  Runner& r = g_runner;
+  const std::uint64_t start = r.have_counter ? platform::read_cycle_counter() : 0U;
+  const auto result = workload.evaluate(record);
+  const std::uint64_t end = r.have_counter ? platform::read_cycle_counter() : 0U;
+  workload.print(record, result, r.out);
+  if (r.report_cycles) r.out.text(" cycles=").integer(elapsed(start, end));
+  r.out.flush_out();
+}
+
 /// Runs one record; returns 0 or the exit status of a failure.
 int run_record(const Record<Real>& record, const char* path, unsigned long line) {
   Runner& r = g_runner;
   switch (record.kind) {
-    case RecordKind::eval: {
-      const std::uint64_t start = r.have_counter ? platform::read_cycle_counter() : 0U;
-      const auto result = r.eval.evaluate(record);
-      const std::uint64_t end = r.have_counter ? platform::read_cycle_counter() : 0U;
-      r.eval.print(record, result, r.out);
-      if (r.report_cycles) r.out.text(" cycles=").integer(elapsed(start, end));
-      r.out.flush_out();
+    case RecordKind::eval:
+      run_timed(r.eval, record);
       ++r.counters.eval_records;
       return 0;
-    }
+    case RecordKind::optimise:
+      run_timed(r.optimise, record);
+      ++r.counters.optimise_records;
+      return 0;
     case RecordKind::frame:
       // Until the controller workload exists the runner echoes what it would hand over.
       r.out.integer(record.t_us).text(" rx ").frame(record.frame);
@@ -121,7 +136,7 @@ int main(int argc, char** argv) {
   }
 
   r.out.text("# ").text(kProgram).text(" real=").text(HHV_STRINGIFY(HHV_RUNNER_REAL))
-      .text(" workload=").text(EvalWorkload::kName);
+      .text(" workloads=model-eval,optimise");
   if (r.report_cycles) r.out.text(" cycles=").text(platform::cycle_counter_unit());
   r.out.flush_out();
 
@@ -163,6 +178,7 @@ int main(int argc, char** argv) {
     return fail(path, 0, "no 'hhv-vector 1' header", "is this a vector file? (docs/mcu.md)");
   }
   r.out.text("# end eval=").integer(r.counters.eval_records)
+      .text(" optimise=").integer(r.counters.optimise_records)
       .text(" frame=").integer(r.counters.frame_records)
       .text(" step=").integer(r.counters.step_records)
       .text(" truncated_lines=").integer(r.out.truncated());

@@ -44,6 +44,17 @@ FLOAT_VS_DOUBLE = {
     "engine_speed_rad_s": (1e-3, 1e-3), "engine_torque_Nm": (1e-3, 1e-3),
     "g": (1e-3, 1e-1), "h": (1e-3, 1e-4),
 }
+# `optimise` records: the chosen alpha_m within 1e-3, the efficiencies as above.
+OPTIMISE_MCU_VS_HOST = {
+    "motor_displacement_ratio": (0.0, 1e-3), "overall_efficiency": (1e-4, 1e-7),
+    "conventional_efficiency": (1e-4, 1e-7), "fuel_economy_mpg": (1e-4, 1e-4),
+    "engine_speed_rad_s": (1e-4, 1e-4), "engine_torque_Nm": (1e-4, 1e-4),
+}
+OPTIMISE_FLOAT_VS_DOUBLE = {
+    "motor_displacement_ratio": (0.0, 1e-3), "overall_efficiency": (1e-3, 1e-5),
+    "conventional_efficiency": (1e-3, 1e-5), "fuel_economy_mpg": (1e-3, 1e-3),
+    "engine_speed_rad_s": (1e-3, 1e-3), "engine_torque_Nm": (1e-3, 1e-3),
+}
 
 
 def need_image():
@@ -108,7 +119,7 @@ def parse_output(text):
             key, value = item.split("=", 1)
             if key == "g":
                 record[key] = [float.fromhex(x) for x in value.split(",")]
-            elif key in ("complex", "cycles"):
+            elif key in ("complex", "cycles", "evaluations"):
                 record[key] = int(value)
             else:
                 record[key] = float.fromhex(value)
@@ -126,10 +137,11 @@ def compare(reference, other, tolerances, what):
     problems = []
     for r, o in zip(reference, other):
         assert (r["t_us"], r["kind"]) == (o["t_us"], o["kind"])
-        if r["kind"] != "eval":
+        if r["kind"] not in ("eval", "optimise"):
             continue
-        if r["complex"] != o["complex"]:
-            problems.append(f"t={r['t_us']}: complex {r['complex']} vs {o['complex']}")
+        for exact in ("complex",):
+            if exact in r and r[exact] != o[exact]:
+                problems.append(f"t={r['t_us']}: {exact} {r[exact]} vs {o[exact]}")
         for key, (rel, floor) in tolerances.items():
             pairs = zip(r[key], o[key]) if key == "g" else [(r[key], o[key])]
             for i, (x, y) in enumerate(pairs):
@@ -154,7 +166,7 @@ def write(path, records):
         make_vector.write_vector(out, records)
 
 
-def check_mcu_against_host(tmp_path, records):
+def check_mcu_against_host(tmp_path, records, optimise=False):
     need_image()
     need_host()
     write(tmp_path / "vector.txt", records)
@@ -166,8 +178,10 @@ def check_mcu_against_host(tmp_path, records):
     on_mcu = parse_output(mcu.stdout)
     assert len(on_mcu) == len(records)
     assert mcu.stdout.splitlines()[0].startswith("# hhv_vector_runner real=float")
-    compare(parse_output(host_float.stdout), on_mcu, MCU_VS_HOST, "MCU vs host float")
-    compare(parse_output(host_double.stdout), parse_output(host_float.stdout), FLOAT_VS_DOUBLE,
+    mcu_vs_host = OPTIMISE_MCU_VS_HOST if optimise else MCU_VS_HOST
+    float_vs_double = OPTIMISE_FLOAT_VS_DOUBLE if optimise else FLOAT_VS_DOUBLE
+    compare(parse_output(host_float.stdout), on_mcu, mcu_vs_host, "MCU vs host float")
+    compare(parse_output(host_double.stdout), parse_output(host_float.stdout), float_vs_double,
             "host float vs host double")
     # Not an assertion: how many lines are bit-identical between the MCU and the host float.
     same = sum(a == b for a, b in zip(mcu.stdout.splitlines(), host_float.stdout.splitlines()))
@@ -183,6 +197,21 @@ def test_nycc_cycle_on_mcu_matches_host(tmp_path):
     # The cycle really exercises the model: the engine leaves idle and the CVT path is used.
     assert max(r["engine_torque_Nm"] for r in on_mcu) > 50.0
     assert any(r["drivetrain_efficiency"] != 1.0 for r in on_mcu)
+
+
+def test_nycc_optimiser_on_mcu_matches_host(tmp_path):
+    if not NYCC.exists():
+        pytest.skip(f"{NYCC} is absent: the NYCC check needs ../shared/cycles/nycccol.txt")
+    points = make_vector.cycle_points(make_vector.read_epa_cycle(NYCC), every=2)
+    points += [(points[-1][0] + 1000 * (k + 1), v, a)
+               for k, (v, a, _, _) in enumerate(make_vector.HARD_POINTS)]
+    on_mcu = check_mcu_against_host(tmp_path, points, optimise=True)
+    assert all(r["kind"] == "optimise" for r in on_mcu)
+    # The search ran where the thesis' gating allows it (v > 0, dv/dt >= 0), not elsewhere.
+    for (t_us, v, a), r in zip(points, on_mcu):
+        engaged = make_vector.f32(v) > 0 and make_vector.f32(a) >= 0
+        assert (r["evaluations"] > 1) == engaged, f"t={t_us}: {r['evaluations']} evaluations"
+        assert 0.0 <= r["motor_displacement_ratio"] <= 1.0
 
 
 def test_hard_points_on_mcu_match_host(tmp_path):
@@ -211,7 +240,8 @@ BAD_LINES = [
     ("10 eval 1 2\n", 2, "three numbers"),
     ("10 eval 1 2 x\n", 2, "three numbers"),
     ("ten eval 1 2 3\n", 2, "time stamp"),
-    ("10 jump 1 2 3\n", 2, "'eval', 'frame' or 'step'"),
+    ("10 jump 1 2 3\n", 2, "'eval', 'optimise', 'frame' or 'step'"),
+    ("10 optimise 1\n", 2, "'optimise' the first two"),
     ("10 frame 800#00\n", 2, "ID#DATA"),
     ("10 frame 123#ABC\n", 2, "ID#DATA"),
     ("10 eval 1 2 3 4\n", 2, "unexpected text"),
@@ -333,12 +363,22 @@ def test_image_is_hard_float_and_the_model_runs_on_the_fpu():
     assert "Tag_CPU_name: \"Cortex-M4\"" in attributes or "Tag_CPU_arch: v7E-M" in attributes
     listing = subprocess.run([tool("arm-none-eabi-objdump"), "-d", "-C", str(IMAGE)],
                              capture_output=True, text=True, check=True).stdout
-    start = listing.find("hhv::mcu::ModelWorkload<float>::evaluate")
-    assert start >= 0, "ModelWorkload<float>::evaluate is not in the image"
-    body = listing[start:listing.find("\n\n", start)]
-    assert "vmul.f32" in body and "vdiv.f32" in body
-    soft_double = [h for h in ("__aeabi_d", "__aeabi_f2d", "__aeabi_i2d") if h in body]
-    assert not soft_double, f"the float model calls double-precision helpers: {soft_double}"
+    # The model's code: functions of hhv::model plus the workloads' evaluate() it is inlined in.
+    bodies = {}
+    for block in listing.split("\n\n"):
+        head = block.strip().split("\n", 1)[0]
+        if head.endswith(">:") and ("<hhv::model::" in head or (
+                "Workload<float>::evaluate" in head and "<hhv::mcu::" in head)):
+            bodies[head] = block
+    assert any("ModelWorkload<float>::evaluate" in h for h in bodies), "model workload missing"
+    assert any("OptimiserWorkload<float>::evaluate" in h for h in bodies), "optimiser missing"
+    code = "\n".join(bodies.values())
+    for instruction in ("vmul.f32", "vdiv.f32", "vadd.f32", "vcmpe.f32"):
+        assert instruction in code, f"no {instruction} in the model's code"
+    soft = [f"{h}: {helper}" for h, body in bodies.items()
+            for helper in ("__aeabi_d", "__aeabi_f2d", "__aeabi_i2d", "__aeabi_fmul", "__aeabi_fadd")
+            if helper in body]
+    assert not soft, f"the float model calls software floating-point helpers: {soft[:3]}"
 
 
 # An M4F ECU of the class the thesis' controller needs (e.g. 256 KiB flash, 64 KiB RAM).
