@@ -1,0 +1,203 @@
+# A CAN trace decoded with the DBC: per message the accepted frames' times and physical values,
+# per message the E2E and timing faults, and what the bus carried that the DBC does not know.
+"""Loading a trace: python-can frames -> E2E check -> cantools decode -> numpy columns.
+
+Every frame of a DBC message is counted; only frames with DLC 8 and a good E2E CRC are decoded
+(as the ECU's receiver would), and their counter sequence is checked like hhv::can::e2e::check.
+
+Time base: when the trace holds PLANT_SYNC, a frame's time is the SyncStep of the latest good
+PLANT_SYNC times its DBC cycle time (10 ms), relative to the first one: the simulation's own
+clock, whatever clock wrote the log. Without PLANT_SYNC it is the log timestamp relative to the
+first frame. Timing statistics (periods, jitter, gaps, bus load) always use the log timestamps.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Dict, List, Optional
+
+import numpy as np
+
+from hhv_trace.e2e import E2eReceiver
+from hhv_trace.reader import ReadProblems, read_messages
+
+SYNC_MESSAGE = "PLANT_SYNC"
+SYNC_STEP_SIGNAL = "SyncStep"
+
+
+@dataclass
+class MessageTrace:
+    """One DBC message in a trace: accepted samples and its fault counters."""
+
+    name: str
+    frame_id: int
+    data_id: Optional[int]
+    nominal_period_s: Optional[float]
+    frames: int = 0                  # every frame with this ID, good or bad
+    decode_errors: int = 0           # cantools could not decode a good-CRC frame
+    range_errors: int = 0            # decoded signals outside their DBC [min, max]
+    e2e: E2eReceiver = field(default_factory=E2eReceiver)
+    arrival_s: List[float] = field(default_factory=list)       # log timestamps of all frames
+    sample_log_s: List[float] = field(default_factory=list)    # log timestamps of accepted ones
+    sample_step: List[Optional[int]] = field(default_factory=list)  # sync step at acceptance
+    values: Dict[str, List[float]] = field(default_factory=dict)
+
+    # filled in by Trace.finish():
+    t: np.ndarray = None           # time base of accepted samples [s]
+    hold_s: np.ndarray = None      # sample-and-hold duration of each sample [s]
+
+    def column(self, signal: str) -> np.ndarray:
+        """The physical values of one signal over the accepted samples (float array)."""
+        return np.asarray(self.values.get(signal, []), dtype=float)
+
+    @property
+    def samples(self) -> int:
+        return len(self.sample_log_s)
+
+
+@dataclass
+class Trace:
+    """A decoded trace: messages by name, bus-level counts, read problems, the time base."""
+
+    path: Path
+    db: object
+    messages: Dict[str, MessageTrace]
+    problems: ReadProblems = field(default_factory=ReadProblems)
+    unknown_ids: Dict[str, int] = field(default_factory=dict)
+    error_frames: int = 0
+    remote_frames: int = 0
+    data_frames: int = 0
+    timestamps_backwards: int = 0
+    first_log_s: Optional[float] = None
+    last_log_s: Optional[float] = None
+    payload_bytes: List[int] = field(default_factory=list)  # DLC bytes of every data frame
+    extended: List[bool] = field(default_factory=list)
+    time_base: str = "log timestamps"
+    frames_before_sync: int = 0
+    duration_s: float = 0.0
+    dbc_path: Optional[Path] = None
+
+    def get(self, name: str) -> Optional[MessageTrace]:
+        """The message's trace if it has at least one accepted sample, else None."""
+        m = self.messages.get(name)
+        return m if m is not None and m.samples > 0 else None
+
+    @property
+    def log_span_s(self) -> float:
+        if self.first_log_s is None:
+            return 0.0
+        return max(self.last_log_s - self.first_log_s, 0.0)
+
+
+def _attr(message, name):
+    try:
+        return message.dbc.attributes[name].value
+    except (AttributeError, KeyError, TypeError):
+        return None
+
+
+def load_trace(path: Path, db, progress: bool = True, dbc_path: Optional[Path] = None) -> Trace:
+    """Reads, checks and decodes the whole log at `path` with cantools database `db`.
+    Returns the Trace; raises TraceError (from the reader) if the file cannot be read at all."""
+    messages: Dict[str, MessageTrace] = {}
+    by_key = {}
+    for m in db.messages:
+        data_id = _attr(m, "E2EDataId")
+        period = m.cycle_time / 1000.0 if m.cycle_time else None
+        messages[m.name] = MessageTrace(m.name, m.frame_id, int(data_id) if data_id is not None else None,
+                                        period)
+        by_key[(m.frame_id, bool(m.is_extended_frame))] = (m, messages[m.name])
+    trace = Trace(Path(path), db, messages, dbc_path=dbc_path)
+    sync_step: Optional[int] = None
+    last_ts: Optional[float] = None
+
+    for msg in read_messages(Path(path), trace.problems, progress=progress):
+        ts = float(msg.timestamp)
+        if last_ts is not None and ts < last_ts:
+            trace.timestamps_backwards += 1
+        last_ts = ts
+        trace.first_log_s = ts if trace.first_log_s is None else min(trace.first_log_s, ts)
+        trace.last_log_s = ts if trace.last_log_s is None else max(trace.last_log_s, ts)
+        if msg.is_error_frame:
+            trace.error_frames += 1
+            continue
+        if msg.is_remote_frame:
+            trace.remote_frames += 1
+            continue
+        data = bytes(msg.data or b"")
+        trace.data_frames += 1
+        trace.payload_bytes.append(len(data))
+        trace.extended.append(bool(msg.is_extended_id))
+        hit = by_key.get((msg.arbitration_id, bool(msg.is_extended_id)))
+        if hit is None:
+            key = f"0x{msg.arbitration_id:08X}" if msg.is_extended_id else f"0x{msg.arbitration_id:03X}"
+            trace.unknown_ids[key] = trace.unknown_ids.get(key, 0) + 1
+            continue
+        dbc_msg, mt = hit
+        mt.frames += 1
+        mt.arrival_s.append(ts)
+        if mt.data_id is not None:
+            status = mt.e2e.check(data, mt.data_id)
+            if status in ("wrong_dlc", "crc_mismatch"):
+                continue
+        elif len(data) != dbc_msg.length:
+            mt.e2e.dlc_errors += 1
+            continue
+        try:
+            decoded = dbc_msg.decode(data, decode_choices=False, scaling=True)
+        except Exception:
+            mt.decode_errors += 1
+            continue
+        for sig in dbc_msg.signals:
+            v = decoded.get(sig.name)
+            if v is None:
+                continue
+            v = float(v)
+            lo, hi = sig.minimum, sig.maximum
+            if (lo is not None and v < lo - 1e-9) or (hi is not None and v > hi + 1e-9):
+                mt.range_errors += 1
+            mt.values.setdefault(sig.name, []).append(v)
+        if mt.name == SYNC_MESSAGE and SYNC_STEP_SIGNAL in decoded:
+            sync_step = int(decoded[SYNC_STEP_SIGNAL])
+        mt.sample_log_s.append(ts)
+        mt.sample_step.append(sync_step)
+
+    _finish(trace)
+    return trace
+
+
+def _finish(trace: Trace) -> None:
+    """Sets the time base, each sample's time and hold duration, and the run's duration."""
+    sync = trace.messages.get(SYNC_MESSAGE)
+    use_sync = sync is not None and sync.samples > 0
+    step_s = (sync.nominal_period_s or 0.01) if use_sync else None
+    first_step = None
+    if use_sync:
+        trace.time_base = f"{SYNC_MESSAGE}.{SYNC_STEP_SIGNAL} x {step_s * 1000:g} ms"
+        first_step = min(int(s) for s in sync.values[SYNC_STEP_SIGNAL])
+    t0 = trace.first_log_s or 0.0
+    end = 0.0
+    for mt in trace.messages.values():
+        if use_sync:
+            keep = [i for i, s in enumerate(mt.sample_step) if s is not None]
+            trace.frames_before_sync += mt.samples - len(keep)
+            if len(keep) != mt.samples:
+                mt.sample_log_s = [mt.sample_log_s[i] for i in keep]
+                mt.sample_step = [mt.sample_step[i] for i in keep]
+                mt.values = {k: [v[i] for i in keep] for k, v in mt.values.items()}
+            t = (np.asarray(mt.sample_step, dtype=float) - first_step) * step_s
+        else:
+            t = np.asarray(mt.sample_log_s, dtype=float) - t0
+        mt.t = t
+        if t.size == 0:
+            mt.hold_s = t
+            continue
+        # Sample-and-hold: a value holds until the next sample of its message, the last one for
+        # one DBC cycle time; time going backwards holds for nothing.
+        last_hold = mt.nominal_period_s or (float(np.median(np.diff(t))) if t.size > 1 else 0.0)
+        hold = np.empty_like(t)
+        hold[:-1] = np.clip(np.diff(t), 0.0, None)
+        hold[-1] = last_hold
+        mt.hold_s = hold
+        end = max(end, float(t.max()) + last_hold)
+    trace.duration_s = end
