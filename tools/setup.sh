@@ -12,6 +12,7 @@ debs=(
   gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm
   qemu-system-x86 busybox-static cpio kmod can-utils iproute2
   clang libclang-rt-14-dev valgrind
+  octave
   python3 python3-venv python3-pip
 )
 missing=()
