@@ -1,0 +1,60 @@
+// The hosted controller: frames in through on_frame(), frames out through the bus in the
+// transmit hook, and the per-run tallies of its state and faults.
+#include "sim/ecu_node.hpp"
+
+namespace hhv::sim {
+
+EcuNode::EcuNode(const control::ControllerCalibration<double>& calibration, can::Bus& bus)
+    : bus_(bus), controller_(calibration, control::PlatformHooks{&bus_, &EcuNode::transmit}) {}
+
+bool EcuNode::transmit(void* user, const can::Frame& frame) {
+  return static_cast<can::Bus*>(user)->send(frame);
+}
+
+void EcuNode::on_frame(const can::ReceivedFrame& received, std::uint64_t now_us) {
+  if (received.error_frame) {
+    ++report_.error_frames;
+    return;
+  }
+  controller_.on_frame(received.frame, now_us);
+}
+
+std::size_t EcuNode::drain(std::uint64_t now_us) {
+  std::size_t n = 0;
+  while (auto received = bus_.receive(std::chrono::microseconds(0))) {
+    on_frame(*received, now_us);
+    ++n;
+  }
+  return n;
+}
+
+void EcuNode::step(std::uint64_t now_us) {
+  controller_.step(now_us);
+  const auto& out = controller_.outputs();
+  ++report_.steps;
+  const auto state = static_cast<std::size_t>(out.state);
+  if (state < report_.state_steps.size()) ++report_.state_steps[state];
+  if (out.motor_displacement_command > 0.0) ++report_.cvt_engaged_steps;
+  const control::Counters& c = controller_.counters();
+  std::uint64_t e2e = 0, range = 0, timeouts = 0;
+  for (const auto& input : c.input) {
+    e2e += std::uint64_t{input.crc_errors} + input.counter_errors + input.dlc_errors;
+    range += input.range_errors;
+    timeouts += input.timeouts;
+  }
+  report_.e2e_errors = e2e;
+  report_.range_errors = range;
+  report_.timeouts = timeouts;
+  report_.degraded_entries = c.degraded_entries;
+  report_.transmit_failures = c.transmit_failures;
+}
+
+control::ControllerCalibration<double> ecu_calibration(control::Algorithm algorithm,
+                                                       double step_period_s) {
+  control::ControllerCalibration<double> cal{};
+  cal.algorithm = algorithm;
+  cal.step_period_s = step_period_s;
+  return cal;
+}
+
+}  // namespace hhv::sim

@@ -1,0 +1,57 @@
+// The ECU side of the loop on a host: hhv::control::Controller<double> on a Bus, its transmit
+// hook sending on that bus, plus what a run reports of it (state time shares, E2E errors).
+#pragma once
+#include <array>
+#include <cstdint>
+
+#include "can/bus.hpp"
+#include "hhv/control/controller.hpp"
+
+namespace hhv::sim {
+
+/// What the ECU side counted over a run.
+struct EcuReport {
+  std::uint64_t steps = 0;                   ///< step() calls
+  std::array<std::uint64_t, 4> state_steps{};  ///< steps ending in INIT, STANDBY, ACTIVE, DEGRADED
+  std::uint64_t cvt_engaged_steps = 0;       ///< steps commanding α̂m > 0
+  std::uint64_t e2e_errors = 0;              ///< input frames dropped for CRC, counter or DLC
+  std::uint64_t range_errors = 0;            ///< input frames/values dropped by the range check
+  std::uint64_t timeouts = 0;                ///< input timeout episodes
+  std::uint64_t degraded_entries = 0;        ///< transitions into DEGRADED
+  std::uint64_t error_frames = 0;            ///< CAN error frames seen on the bus
+  std::uint64_t transmit_failures = 0;       ///< frames the bus did not take
+};
+
+/// A controller hosted on a bus. The bus must outlive the node. Not thread-safe.
+class EcuNode {
+ public:
+  EcuNode(const control::ControllerCalibration<double>& calibration, can::Bus& bus);
+  EcuNode(const EcuNode&) = delete;
+  EcuNode& operator=(const EcuNode&) = delete;
+
+  /// Feeds one received frame (error frames are only counted). Cost: one decode.
+  void on_frame(const can::ReceivedFrame& received, std::uint64_t now_us);
+  /// Drains every frame the bus has ready now into the controller. Returns how many.
+  std::size_t drain(std::uint64_t now_us);
+  /// One controller step at `now_us` (sends ECU_COMMAND, ECU_STATUS); updates the report.
+  void step(std::uint64_t now_us);
+
+  bool sync_pending() const { return controller_.sync_pending(); }
+  const control::Controller<double>& controller() const { return controller_; }
+  /// The run's counts (controller counters folded in at each step).
+  const EcuReport& report() const { return report_; }
+
+ private:
+  static bool transmit(void* user, const can::Frame& frame);
+
+  can::Bus& bus_;
+  control::Controller<double> controller_;
+  EcuReport report_{};
+};
+
+/// The controller calibration for an algorithm name ("optimal" or "thesis") with the project's
+/// defaults; `step_period_s` is the control period.
+control::ControllerCalibration<double> ecu_calibration(control::Algorithm algorithm,
+                                                       double step_period_s);
+
+}  // namespace hhv::sim
