@@ -13,3 +13,12 @@ set_target_properties(hhv_can_firmware_check PROPERTIES CXX_STANDARD 17 CXX_STAN
                       CXX_EXTENSIONS OFF)
 hhv_warnings(hhv_can_firmware_check)
 hhv_firmware_flags(hhv_can_firmware_check)
+
+# Speed of the codec (figures in docs/can-contract.md); built only when Google Benchmark is there.
+find_package(benchmark QUIET)
+if(benchmark_FOUND)
+  add_executable(hhv_can_codec_bench can_codec_bench.cpp)
+  target_link_libraries(hhv_can_codec_bench PRIVATE hhv::firmware benchmark::benchmark_main)
+  target_compile_features(hhv_can_codec_bench PRIVATE cxx_std_20)
+  hhv_warnings(hhv_can_codec_bench)
+endif()
