@@ -134,8 +134,12 @@ def close(a: float, b: float, tol: float) -> bool:
 
 
 # ---------------------------------------------------------------- the DBC itself
-def test_dbc_loads_strictly_in_cantools():
-    db = cantools.database.load_file(str(DBC), strict=True)
+def test_dbc_loads_strictly_in_cantools_without_warnings(caplog):
+    with warnings.catch_warnings(record=True) as python_warnings, caplog.at_level(logging.DEBUG):
+        warnings.simplefilter("always")
+        db = cantools.database.load_file(str(DBC), strict=True)
+    assert [str(w.message) for w in python_warnings] == []
+    assert [r.getMessage() for r in caplog.records if r.levelno >= logging.WARNING] == []
     assert len(db.messages) == 7
 
 

@@ -240,10 +240,15 @@ json serve(const json& request) {
     return real == "float" ? decode_request<float>(request) : decode_request<double>(request);
   }
   if (op == "crc8") {
-    std::string text = request.value("data", std::string());
+    const auto text = request.value("data", std::string());
+    if (text.size() % 2 != 0) throw BadRequest("\"data\" must be an even number of hex digits");
     std::string bytes;
-    for (std::size_t i = 0; i + 1 < text.size() + 1 && i < text.size(); i += 2) {
-      bytes.push_back(static_cast<char>(std::stoul(text.substr(i, 2), nullptr, 16)));
+    for (std::size_t i = 0; i < text.size(); i += 2) {
+      const auto pair = text.substr(i, 2);
+      if (pair.find_first_not_of("0123456789abcdefABCDEF") != std::string::npos) {
+        throw BadRequest("\"data\" is not hex: \"" + text + "\"");
+      }
+      bytes.push_back(static_cast<char>(std::stoul(pair, nullptr, 16)));
     }
     const auto crc = hhv::can::crc8_sae_j1850(reinterpret_cast<const std::uint8_t*>(bytes.data()),
                                               bytes.size());
