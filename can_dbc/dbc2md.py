@@ -32,7 +32,40 @@ def cpp_type(s) -> str:
     return {"real": "Real", "crc": "(computed)"}.get(s.kind, s.cpp_type.replace("std::", ""))
 
 
-def tables(msgs, bus, load) -> str:
+EXAMPLE_MESSAGE = "PLANT_WHEEL"
+EXAMPLE_VALUES = {"RearWheelSpeed": 12.34, "VehicleSpeed": 3.75, "WheelAliveCounter": 5}
+
+
+def crc8_sae_j1850(data: bytes) -> int:
+    """CRC-8/SAE-J1850, bit by bit: poly 0x1D, init 0xFF, xorout 0xFF."""
+    reg = 0xFF
+    for byte in data:
+        reg ^= byte
+        for _ in range(8):
+            reg = ((reg << 1) ^ 0x1D) & 0xFF if reg & 0x80 else (reg << 1) & 0xFF
+    return reg ^ 0xFF
+
+
+def worked_example(db, msgs) -> str:
+    """One frame, byte by byte, so an independent implementation can check itself."""
+    m = next(x for x in msgs if x.name == EXAMPLE_MESSAGE)
+    message = db.get_message_by_name(m.name)
+    crc_name = next(s.name for s in m.signals if s.kind == "crc")
+    data = bytearray(message.encode({**EXAMPLE_VALUES, crc_name: 0}, strict=True))
+    covered = bytes([m.data_id & 0xFF, m.data_id >> 8]) + bytes(data[1:8])
+    data[0] = crc8_sae_j1850(covered)
+    values = ", ".join(f"{k} = {v}" for k, v in EXAMPLE_VALUES.items())
+    return "\n".join([
+        f"Worked example: {m.name} with {values} (E2EDataId 0x{m.data_id:04X}).",
+        "",
+        f"    CRC input : {covered.hex(' ')}",
+        f"    frame     : 0x{m.frame_id:03X} [8] {bytes(data).hex(' ')}",
+        "",
+        f"CRC-8/SAE-J1850 of the CRC input is 0x{data[0]:02X}, byte 0 of the frame.",
+    ])
+
+
+def tables(msgs, bus, load, example: str = "") -> str:
     o = []
     w = o.append
     w(f"Bus: classical CAN, {bus['bitrate'] // 1000} kbit/s, 11-bit identifiers, DLC 8, Intel "
@@ -72,6 +105,11 @@ def tables(msgs, bus, load) -> str:
             w("|---|---|---|")
             for k, ident in s.choices:
                 w(f"| {k} | {ident.upper()} | `{s.enum_name}::{ident}` |")
+    if example:
+        w("")
+        w("### E2E worked example")
+        w("")
+        w(example)
     w("")
     w("### Bus load (worst-case bit stuffing)")
     w("")
@@ -100,13 +138,14 @@ def main(argv=None) -> int:
                     help="do not write; exit 1 if the tables in --output are not current")
     args = ap.parse_args(argv)
     try:
-        msgs, bus = gen_codec.model(gen_codec.read_dbc(args.dbc))
+        db = gen_codec.read_dbc(args.dbc)
+        msgs, bus = gen_codec.model(db)
         load = busload.compute(args.dbc)
         try:
             current = args.output.read_text(encoding="utf-8")
         except OSError as exc:
             raise gen_codec.DbcContractError(f"{args.output}: cannot read it ({exc.strerror})")
-        text = render(current, tables(msgs, bus, load), args.output)
+        text = render(current, tables(msgs, bus, load, worked_example(db, msgs)), args.output)
     except (gen_codec.DbcContractError, busload.BusLoadError) as exc:
         print(f"dbc2md: {exc}", file=sys.stderr)
         return 2

@@ -432,3 +432,15 @@ def test_probe_reports_a_malformed_request_in_one_line():
                           capture_output=True, text=True, timeout=60)
     assert done.returncode == 2
     assert done.stderr.count("\n") == 1 and "NOPE" in done.stderr
+
+
+def test_worked_example_in_the_docs_is_what_cpp_encodes(probe):
+    import dbc2md
+
+    doc = (SOURCE_DIR / "docs" / "can-contract.md").read_text(encoding="utf-8")
+    line = next(x for x in doc.splitlines() if x.strip().startswith("frame     : 0x"))
+    documented = bytes.fromhex(line.split("]")[1])
+    reply = probe([{"op": "encode", "message": dbc2md.EXAMPLE_MESSAGE,
+                    "signals": dbc2md.EXAMPLE_VALUES}])[0]
+    assert reply["status"] == "ok"
+    assert bytes.fromhex(reply["data"]) == documented
