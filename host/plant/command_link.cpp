@@ -1,0 +1,95 @@
+// The plant's receiving side of the bus: E2E and codec checks of ECU frames, step-echo matching
+// and the per-step motor command with its timeout fallback.
+#include "plant/command_link.hpp"
+
+namespace hhv::plant {
+
+namespace can = hhv::can;
+
+bool CommandLink::passes_e2e(const can::Frame& frame, std::uint16_t data_id,
+                             can::E2eReceiverState& state) {
+  const can::E2eCheck check = can::e2e::check(frame, data_id, state);
+  switch (check.status) {
+    case can::E2eStatus::ok:
+    case can::E2eStatus::initial:
+      return true;
+    case can::E2eStatus::skipped:
+      ++counters_.skipped_counters;
+      return true;
+    case can::E2eStatus::repeated:
+      ++counters_.repeated_counters;
+      return false;
+    case can::E2eStatus::crc_mismatch:
+      ++counters_.crc_errors;
+      return false;
+    case can::E2eStatus::wrong_dlc:
+      ++counters_.dlc_errors;
+      return false;
+    case can::E2eStatus::bad_counter:
+      break;
+  }
+  return false;
+}
+
+void CommandLink::on_frame(const can::Frame& frame, std::uint64_t plant_step) {
+  if (frame.id == can::ids::kEcuCommand) {
+    if (!passes_e2e(frame, can::data_ids::kEcuCommand, command_e2e_)) return;
+    can::EcuCommand<double> cmd;
+    if (can::decode(frame, cmd) != can::Status::ok) {
+      ++counters_.range_errors;
+      return;
+    }
+    const auto echo = cmd.cmd_step_echo;
+    std::uint64_t answered = 0;
+    if (echo == static_cast<std::uint16_t>(plant_step & 0xFFFFU)) {
+      answered = plant_step;
+    } else if (plant_step > 0 && echo == static_cast<std::uint16_t>((plant_step - 1) & 0xFFFFU)) {
+      answered = plant_step - 1;
+    } else {
+      ++counters_.commands_stale;
+      return;
+    }
+    if (has_command_ && answered < answered_step_) {  // an older answer after a newer one
+      ++counters_.commands_stale;
+      return;
+    }
+    ++counters_.commands_accepted;
+    has_command_ = true;
+    answered_step_ = answered;
+    if (cmd.cmd_valid) {
+      // Negative ratios are reserved for the accumulator; this drivetrain has none.
+      alpha_m_ = cmd.cmd_motor_displacement < 0.0 ? 0.0 : cmd.cmd_motor_displacement;
+    } else {
+      ++counters_.commands_invalid;
+      alpha_m_ = 0.0;
+    }
+    return;
+  }
+  if (frame.id == can::ids::kEcuStatus) {
+    if (!passes_e2e(frame, can::data_ids::kEcuStatus, status_e2e_)) return;
+    can::EcuStatus<double> status;
+    if (can::decode(frame, status) != can::Status::ok) {
+      ++counters_.range_errors;
+      return;
+    }
+    ++counters_.status_frames;
+    status_ = status;
+    return;
+  }
+  ++counters_.ignored_frames;
+}
+
+CommandDecision CommandLink::decide(std::uint64_t plant_step) const {
+  CommandDecision d;
+  // Age of the newest usable answer; before any, the start acts as "answered step −1".
+  const std::uint64_t age = has_command_ ? plant_step - answered_step_ : plant_step + 1;
+  if (has_command_ && age <= timeout_steps_) {
+    d.alpha_m = alpha_m_;
+    d.fresh = age <= 1;
+    return d;
+  }
+  d.timed_out = age > timeout_steps_;
+  return d;
+}
+
+}  // namespace hhv::plant

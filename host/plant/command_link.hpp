@@ -1,0 +1,79 @@
+// The plant's receiving side of the bus: ECU_COMMAND and ECU_STATUS checked by E2E and the codec,
+// the step echo matched, and the motor command chosen per step with a timeout fallback to α̂m = 0.
+#pragma once
+#include <cstdint>
+
+#include "hhv/can/e2e.hpp"
+#include "hhv/can/frame.hpp"
+#include "hhv/can/messages.hpp"
+
+namespace hhv::plant {
+
+/// Grow-only counters of what arrived from the ECU.
+struct CommandLinkCounters {
+  std::uint64_t commands_accepted = 0;  ///< passed E2E and echo a current/previous step
+  std::uint64_t commands_stale = 0;     ///< passed E2E but echo another step (ignored)
+  std::uint64_t commands_invalid = 0;   ///< accepted with CmdValid = 0 (mechanical path asked)
+  std::uint64_t status_frames = 0;      ///< ECU_STATUS frames that passed E2E
+  std::uint64_t crc_errors = 0;         ///< ECU frames with a CRC mismatch (dropped)
+  std::uint64_t dlc_errors = 0;         ///< ECU frames with DLC ≠ 8 (dropped)
+  std::uint64_t repeated_counters = 0;  ///< alive counter did not advance (dropped)
+  std::uint64_t skipped_counters = 0;   ///< alive counter jumped (frame used, loss counted)
+  std::uint64_t range_errors = 0;       ///< a signal outside its DBC range (dropped)
+  std::uint64_t ignored_frames = 0;     ///< IDs the plant does not receive
+  /// E2E errors on ECU frames: crc + dlc + repeated + skipped + range.
+  std::uint64_t e2e_errors() const {
+    return crc_errors + dlc_errors + repeated_counters + skipped_counters + range_errors;
+  }
+};
+
+/// The motor command to apply in one control step.
+struct CommandDecision {
+  double alpha_m = 0.0;     ///< commanded α̂m (0 on fallback or CmdValid = 0)
+  bool fresh = false;       ///< from a command that answers this step or the previous one
+  bool timed_out = false;   ///< no usable command for longer than the timeout: fallback
+};
+
+/// Keeps the latest usable ECU_COMMAND and the latest ECU_STATUS.
+class CommandLink {
+ public:
+  /// `timeout_steps`: a command stays usable for this many control steps after the step it
+  /// answers (3 = 30 ms at 10 ms). Costs nothing.
+  explicit CommandLink(std::uint32_t timeout_steps) : timeout_steps_(timeout_steps) {}
+
+  /// Takes one frame from the bus while the plant is in control step `plant_step`. ECU_COMMAND is
+  /// used if it passes E2E (CRC, DLC, counter not repeated), decodes within range, and echoes
+  /// the low 16 bits of `plant_step` or `plant_step − 1`; ECU_STATUS is kept; other IDs are
+  /// ignored. Everything else is counted. Cost: ~2 × 9 CRC look-ups.
+  void on_frame(const hhv::can::Frame& frame, std::uint64_t plant_step);
+
+  /// The command for step `plant_step`: the latest accepted one if it answers a step no more
+  /// than timeout_steps earlier, else α̂m = 0 with timed_out set (before any command arrives,
+  /// the run's start counts as the last answered step − 1). Cost: O(1).
+  CommandDecision decide(std::uint64_t plant_step) const;
+
+  /// True when an accepted ECU_COMMAND answers `plant_step` itself. Cost: O(1).
+  bool answered(std::uint64_t plant_step) const {
+    return has_command_ && answered_step_ == plant_step;
+  }
+
+  /// The latest ECU_STATUS that passed E2E (default-constructed before any). Cost: O(1).
+  const hhv::can::EcuStatus<double>& last_status() const { return status_; }
+  /// Counters so far. Cost: O(1).
+  const CommandLinkCounters& counters() const { return counters_; }
+
+ private:
+  bool passes_e2e(const hhv::can::Frame& frame, std::uint16_t data_id,
+                  hhv::can::E2eReceiverState& state);
+
+  std::uint32_t timeout_steps_;
+  bool has_command_ = false;
+  std::uint64_t answered_step_ = 0;
+  double alpha_m_ = 0.0;
+  hhv::can::E2eReceiverState command_e2e_{};
+  hhv::can::E2eReceiverState status_e2e_{};
+  hhv::can::EcuStatus<double> status_{};
+  CommandLinkCounters counters_{};
+};
+
+}  // namespace hhv::plant

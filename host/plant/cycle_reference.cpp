@@ -1,0 +1,31 @@
+// The driver's view of the drive cycle: linear interpolation of the schedule with a cursor,
+// the segment slope as reference acceleration.
+#include "plant/cycle_reference.hpp"
+
+namespace hhv::plant {
+
+CycleSample CycleReference::sample(double time_s) {
+  const auto& t = cycle_.time_s;
+  const auto& v = cycle_.speed_m_s;
+  const std::size_t n = t.size();
+  if (n == 0) return {};
+  if (n == 1) return {v[0], 0.0};
+  const double abs_t = t.front() + time_s;
+  if (abs_t <= t.front()) {
+    segment_ = 0;
+    // Before the start the schedule's first speed holds; the first segment's slope applies
+    // only once time has started.
+    if (abs_t < t.front()) return {v[0], 0.0};
+  }
+  if (abs_t >= t.back()) {
+    segment_ = n - 2;
+    return {v.back(), 0.0};
+  }
+  if (abs_t < t[segment_]) segment_ = 0;  // rewind (not used by the plant)
+  while (segment_ + 2 < n && abs_t >= t[segment_ + 1]) ++segment_;
+  const double dt = t[segment_ + 1] - t[segment_];
+  const double slope = (v[segment_ + 1] - v[segment_]) / dt;
+  return {v[segment_] + slope * (abs_t - t[segment_]), slope};
+}
+
+}  // namespace hhv::plant

@@ -1,0 +1,38 @@
+// The driver's view of the drive cycle: the schedule's speed, linearly interpolated at any time,
+// and the slope of the current segment as the reference acceleration (for the feed-forward).
+#pragma once
+#include <cstddef>
+
+#include "sim/cycle.hpp"
+
+namespace hhv::plant {
+
+/// Reference speed and acceleration at one instant.
+struct CycleSample {
+  double speed_m_s = 0.0;  ///< interpolated schedule speed
+  double accel_m_s2 = 0.0;  ///< slope of the schedule segment containing the instant
+};
+
+/// Samples a cycle at non-decreasing times with a cursor (O(1) amortised per sample).
+/// Time is measured from the cycle's first sample; before it the first speed holds, after the
+/// last sample the last speed holds with zero acceleration.
+class CycleReference {
+ public:
+  /// Keeps a reference to `cycle` (it must outlive this object). The cycle must have at least
+  /// two samples with increasing times (sim::Cycle guarantees that for loaded cycles; the Plant
+  /// checks it). Costs nothing.
+  explicit CycleReference(const hhv::sim::Cycle& cycle) : cycle_(cycle) {}
+
+  /// Returns the reference at `time_s` after the cycle's start. Cost: O(1) when called with
+  /// non-decreasing times; a time earlier than the previous one rewinds the cursor (O(n)).
+  CycleSample sample(double time_s);
+
+  /// Duration of the schedule in seconds (last time minus first time). Costs O(1).
+  double duration_s() const { return cycle_.duration_s(); }
+
+ private:
+  const hhv::sim::Cycle& cycle_;
+  std::size_t segment_ = 0;  ///< index i of the segment [t_i, t_{i+1}) last used
+};
+
+}  // namespace hhv::plant

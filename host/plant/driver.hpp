@@ -1,0 +1,63 @@
+// The driver who follows the drive cycle: feed-forward wheel torque from the cycle's speed and
+// acceleration (Eq. 2.7) plus a PI on the speed error, saturated, with anti-windup; brakes below 0.
+#pragma once
+
+#include "hhv/model/calibration.hpp"
+#include "plant/cycle_reference.hpp"
+
+namespace hhv::plant {
+
+/// Driver parameters. Torques are per driven wheel (Eq. 2.7 is for one of the two rear wheels).
+struct DriverParams {
+  /// Proportional gain on the speed error, N·m per (m/s). With the Ranger's effective inertia per
+  /// wheel ½mr²+J = 75.7 kg·m² it gives a 0.6 s speed-loop time constant (docs/plant.md).
+  double kp_Nm_per_m_s = 400.0;
+  /// Integral gain, N·m per m (of accumulated speed error).
+  double ki_Nm_per_m = 200.0;
+  /// The integral term never exceeds this magnitude, N·m (a second, hard anti-windup bound).
+  double integral_limit_Nm = 600.0;
+  /// Largest friction-brake torque per driven wheel, N·m: 0.8 g on the effective mass
+  /// (m + 2J/r²) at r = 0.305 m is ≈ 1.7 kN·m; 1600 is used.
+  double max_brake_torque_Nm = 1600.0;
+  /// Brake torque held per wheel while the schedule stands still (keeps the vehicle at rest).
+  double standstill_hold_torque_Nm = 300.0;
+};
+
+/// What the driver asks for in one internal step.
+struct DriverOutput {
+  double torque_request_Nm = 0.0;   ///< saturated request per wheel: > 0 drive, < 0 brake
+  double feedforward_Nm = 0.0;      ///< Eq. 2.7 at the reference speed and acceleration
+  double speed_error_m_s = 0.0;     ///< reference minus actual speed
+  bool saturated_high = false;      ///< the request was cut to the drive limit
+  bool saturated_low = false;       ///< the request was cut to the brake limit
+  bool holding = false;             ///< standstill hold (schedule at rest)
+};
+
+/// PI driver with feed-forward. State: the integral term (N·m). Deterministic, no allocation.
+class Driver {
+ public:
+  /// `model` supplies Eq. 2.7's vehicle constants for the feed-forward. Costs nothing.
+  Driver(const DriverParams& params, const hhv::model::Calibration<double>& model)
+      : params_(params), model_(model) {}
+
+  /// One step of `dt_s`: reference `ref`, measured vehicle speed, and the largest drive torque
+  /// per wheel the powertrain can deliver now (≥ 0). Returns the saturated request.
+  /// Anti-windup: the integral only grows while the output is not saturated in the direction of
+  /// the error (conditional integration), and it is bounded by integral_limit_Nm.
+  /// Cost: ~30 flops and one sin() (Eq. 2.7).
+  DriverOutput step(double dt_s, const CycleSample& ref, double vehicle_speed_m_s,
+                    double max_drive_torque_Nm);
+
+  /// The integral term, N·m. Costs O(1).
+  double integral_Nm() const { return integral_Nm_; }
+
+  /// Parameters in use. Costs O(1).
+  const DriverParams& params() const { return params_; }
+
+ private:
+  DriverParams params_;
+  const hhv::model::Calibration<double>& model_;
+  double integral_Nm_ = 0.0;
+};
+
+}  // namespace hhv::plant

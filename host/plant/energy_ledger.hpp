@@ -1,0 +1,48 @@
+// The plant's energy bookkeeping over a run: fuel energy in, and where it went — engine losses,
+// drivetrain losses, and at the wheels aero, rolling, brakes, grade and kinetic energy.
+#pragma once
+#include <cmath>
+
+namespace hhv::plant {
+
+/// Energies in J, accumulated per internal step. Balance:
+///   fuel = engine_loss + drivetrain_loss + wheel_drive            (engine and drivetrain side)
+///   wheel_drive = aero + rolling + brake + grade + Δkinetic         (vehicle side)
+/// The first line holds by the definition of the two losses at each step (fuel power − brake
+/// power, brake power − wheel power); the second is what the vehicle's integration must honour.
+/// closure_error_pct() compares the fuel energy with the sum of all sinks.
+struct EnergyLedger {
+  double fuel_J = 0.0;             ///< ∫ ṁf ΔHc dt, idle included
+  double idle_fuel_J = 0.0;        ///< the part of fuel_J burnt at the idle floor
+  double engine_brake_J = 0.0;     ///< ∫ Πe dt
+  double engine_loss_J = 0.0;      ///< ∫ (ṁf ΔHc − Πe) dt
+  double drivetrain_loss_J = 0.0;  ///< ∫ (Πe − 2 Tw ωw) dt: CVT and gear losses (Eq. 2.59)
+  double wheel_drive_J = 0.0;      ///< ∫ 2 Tw ωw dt, work of the drive torque on the vehicle
+  double aero_J = 0.0;             ///< ∫ Fd v dt (Eq. 2.4)
+  double rolling_J = 0.0;          ///< ∫ Fr v dt (Eq. 2.5)
+  double brake_J = 0.0;            ///< ∫ 2 Tb ωw dt, friction brakes
+  double grade_J = 0.0;            ///< ∫ m g sin β v dt
+  double kinetic_start_J = 0.0;    ///< ½ (m + 2J/r²) v² at the start
+  double kinetic_end_J = 0.0;      ///< the same at the end (updated every step)
+
+  /// Sum of all sinks of the fuel energy, J. Costs 8 adds.
+  double sinks_J() const {
+    return engine_loss_J + drivetrain_loss_J + aero_J + rolling_J + brake_J + grade_J +
+           (kinetic_end_J - kinetic_start_J);
+  }
+  /// fuel − sinks, J. Costs 9 adds.
+  double residual_J() const { return fuel_J - sinks_J(); }
+  /// |fuel − sinks| / fuel × 100; 0 when no fuel was burnt. Costs a divide.
+  double closure_error_pct() const {
+    return fuel_J > 0.0 ? 100.0 * std::fabs(residual_J()) / fuel_J : 0.0;
+  }
+  /// The vehicle side alone: |wheel_drive − (aero + rolling + brake + grade + Δkinetic)| over the
+  /// wheel work × 100; 0 when there was none. Costs 6 adds and a divide.
+  double wheel_closure_error_pct() const {
+    const double r = wheel_drive_J - (aero_J + rolling_J + brake_J + grade_J +
+                                      (kinetic_end_J - kinetic_start_J));
+    return wheel_drive_J > 0.0 ? 100.0 * std::fabs(r) / wheel_drive_J : 0.0;
+  }
+};
+
+}  // namespace hhv::plant

@@ -1,0 +1,86 @@
+// The engine of the plant: the WOT torque limit and speed range of Table 3-2 (Eqs. 2.45–2.50),
+// fuel from the BSFC map (Eqs. 2.56, 2.58, 3.1–3.2) and a documented idle fuel rate as the floor.
+#pragma once
+#include <algorithm>
+
+#include "hhv/model/calibration.hpp"
+#include "hhv/model/engine.hpp"
+
+namespace hhv::plant {
+
+/// Engine parameters the thesis leaves out (its minimum and maximum speeds, WOT line and BSFC map
+/// come from the model's calibration).
+struct EngineParams {
+  /// Fuel flow at idle with no load, g/s. US DOE VTO Fact #861 (Argonne idle study, 2015):
+  /// 0.16 gal/h for a 2.0 L and 0.39 gal/h for a 4.6 L gasoline engine; interpolated to the
+  /// Ranger's 4.0 L V6, 0.337 gal/h = 1.276 L/h, at 718.95 kg/m³ (Table 3-4): 0.255 g/s.
+  /// The engine never burns less than this while it runs (no overrun fuel cut-off).
+  double idle_fuel_rate_g_s = 0.255;
+};
+
+/// The engine's operating point during one internal step.
+struct EngineState {
+  double speed_rad_s = 0.0;
+  double torque_Nm = 0.0;
+  double brake_power_W = 0.0;
+  double fuel_rate_g_s = 0.0;    ///< max(BSFC·power, idle)
+  double bsfc_g_per_kWh = 0.0;   ///< at (speed, torque), 0 when unloaded
+  bool at_idle_floor = false;    ///< the idle rate, not the map, set the fuel flow
+  bool over_wot = false;         ///< torque above the WOT line at this speed (Eq. 3.7)
+  bool over_speed = false;       ///< speed above the maximum (Eq. 3.8)
+};
+
+/// The engine: a map, no internal dynamics (the thesis is quasi-static; crankshaft inertia is
+/// folded into nothing — the engine speed follows the drivetrain). State: the last point and the
+/// fuel burnt. Deterministic, no allocation.
+class Engine {
+ public:
+  /// Starts idling at ωe,min. Costs nothing.
+  Engine(const EngineParams& params, const hhv::model::Calibration<double>& model)
+      : params_(params), model_(model) {
+    state_.speed_rad_s = model.engine_min_speed_rad_s;
+    state_.fuel_rate_g_s = params.idle_fuel_rate_g_s;
+    state_.at_idle_floor = true;
+  }
+
+  /// Largest brake torque at `speed_rad_s`: the WOT line (Eq. 2.49) evaluated at the speed
+  /// clamped into [ωe,min, ωe,max] (the clutch slips below ωe,min), and 0 above ωe,max (a rev
+  /// limiter cuts the fuel). Returns N·m. Cost: ~8 flops.
+  double max_torque_Nm(double speed_rad_s) const {
+    if (speed_rad_s > model_.engine_max_speed_rad_s) return 0.0;  // Eq. 3.8
+    const double w = std::max(speed_rad_s, model_.engine_min_speed_rad_s);
+    return hhv::model::wot_torque_Nm(model_, w);  // Eq. 2.49
+  }
+
+  /// Sets the operating point for one step of `dt_s` and integrates the fuel. `fuel_map_g_s` is
+  /// the map's ṁf = ge Πe (Eq. 2.56) at that point (0 when unloaded); the flow used is at least
+  /// the idle rate. Returns the state. Cost: ~10 flops.
+  const EngineState& step(double dt_s, double speed_rad_s, double torque_Nm, double brake_power_W,
+                          double bsfc_g_per_kWh, double fuel_map_g_s) {
+    state_.speed_rad_s = speed_rad_s;
+    state_.torque_Nm = torque_Nm;
+    state_.brake_power_W = brake_power_W;
+    state_.bsfc_g_per_kWh = bsfc_g_per_kWh;
+    state_.at_idle_floor = !(fuel_map_g_s > params_.idle_fuel_rate_g_s);
+    state_.fuel_rate_g_s = state_.at_idle_floor ? params_.idle_fuel_rate_g_s : fuel_map_g_s;
+    state_.over_speed = speed_rad_s > model_.engine_max_speed_rad_s;
+    state_.over_wot = torque_Nm > hhv::model::wot_torque_Nm(model_, speed_rad_s);  // Eq. 3.7
+    fuel_g_ += state_.fuel_rate_g_s * dt_s;
+    return state_;
+  }
+
+  /// The last operating point. Costs O(1).
+  const EngineState& state() const { return state_; }
+  /// Fuel burnt so far, g. Costs O(1).
+  double fuel_g() const { return fuel_g_; }
+  /// Parameters in use. Costs O(1).
+  const EngineParams& params() const { return params_; }
+
+ private:
+  EngineParams params_;
+  const hhv::model::Calibration<double>& model_;
+  EngineState state_{};
+  double fuel_g_ = 0.0;
+};
+
+}  // namespace hhv::plant

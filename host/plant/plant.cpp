@@ -1,0 +1,270 @@
+// The dynamic plant simulator: validation of its calibration, the frames of each control step,
+// and the fixed sequence of phases of every internal step with the energy bookkeeping.
+#include "plant/plant.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+#include "hhv/model/gear_schedule.hpp"
+
+namespace hhv::plant {
+
+namespace {
+
+std::string fmt(double v) {
+  std::ostringstream s;
+  s << v;
+  return s.str();
+}
+
+/// Checks the calibration and the cycle; throws std::invalid_argument with one line.
+std::uint32_t checked_substeps(const PlantCalibration& cal, const hhv::sim::Cycle& cycle) {
+  if (!(cal.control_period_s > 0.0) || !std::isfinite(cal.control_period_s)) {
+    throw std::invalid_argument("plant calibration: control_period_s = " +
+                                fmt(cal.control_period_s) + " must be > 0 (use 0.01)");
+  }
+  if (!(cal.internal_step_s > 0.0) || !(cal.internal_step_s <= cal.control_period_s)) {
+    throw std::invalid_argument("plant calibration: internal_step_s = " + fmt(cal.internal_step_s) +
+                                " must be in (0, control_period_s] (use 0.001)");
+  }
+  const double ratio = cal.control_period_s / cal.internal_step_s;
+  const double n = std::round(ratio);
+  if (std::fabs(ratio - n) > 1e-9 * n) {
+    throw std::invalid_argument("plant calibration: internal_step_s = " + fmt(cal.internal_step_s) +
+                                " does not divide control_period_s = " + fmt(cal.control_period_s) +
+                                " (use e.g. 0.001)");
+  }
+  if (!(cal.command_timeout_s > 0.0)) {
+    throw std::invalid_argument("plant calibration: command_timeout_s = " +
+                                fmt(cal.command_timeout_s) + " must be > 0 (use 0.03)");
+  }
+  if (cycle.time_s.size() < 2 || cycle.time_s.size() != cycle.speed_m_s.size()) {
+    throw std::invalid_argument("plant: cycle '" + cycle.name +
+                                "' needs at least two (time, speed) samples");
+  }
+  return static_cast<std::uint32_t>(n);
+}
+
+}  // namespace
+
+Plant::Plant(const PlantCalibration& cal, const hhv::sim::Cycle& cycle)
+    : cal_(cal),
+      cycle_(cycle),
+      dt_s_(cal.internal_step_s),
+      substeps_(checked_substeps(cal, cycle)),
+      period_us_(static_cast<std::uint64_t>(std::llround(cal.control_period_s * 1e6))),
+      total_steps_(static_cast<std::uint64_t>(
+          std::ceil(cycle.duration_s() / cal.control_period_s - 1e-9))),
+      fuel_J_per_g_(cal.model.fuel_lhv_kWh_per_g * 3.6e6),
+      reference_(cycle_),
+      driver_(cal_.driver, cal_.model),
+      vehicle_(VehicleParams::from(cal_.model)),
+      engine_(cal_.engine, cal_.model),
+      powertrain_(cal_.powertrain, cal_.model),
+      actuator_(cal_.actuator, cal_.internal_step_s),
+      link_(static_cast<std::uint32_t>(
+          std::max(1.0, std::round(cal.command_timeout_s / cal.control_period_s)))) {
+  // The internal step is control_period / substeps exactly, so steps add up to the period.
+  dt_s_ = cal_.control_period_s / substeps_;
+  const CycleSample ref = reference_.sample(0.0);
+  vehicle_.set_speed(ref.speed_m_s);  // a cycle may start moving
+  ledger_.kinetic_start_J = ledger_.kinetic_end_J = vehicle_.kinetic_energy_J();
+  gear_ = hhv::model::gear_for_speed(cal_.model, vehicle_.speed_m_s());
+  last_point_.engine_speed_rad_s = cal_.model.engine_min_speed_rad_s;
+  last_cvt_.pressure_Pa = cal_.model.working_pressure_Pa;
+  record_.cycle_speed_m_s = ref.speed_m_s;
+  record_.cycle_accel_m_s2 = ref.accel_m_s2;
+  record_.vehicle_speed_m_s = vehicle_.speed_m_s();
+  record_.gear = gear_;
+  record_.engine_speed_rad_s = engine_.state().speed_rad_s;
+  record_.fuel_rate_g_s = engine_.state().fuel_rate_g_s;
+  record_.pressure_Pa = last_cvt_.pressure_Pa;
+}
+
+void Plant::emit_frames(std::vector<hhv::can::Frame>& out) {
+  SensorReadings s;
+  s.vehicle_speed_m_s = vehicle_.speed_m_s();
+  s.rear_wheel_speed_rad_s = vehicle_.wheel_speed_rad_s();  // Eq. 2.6
+  s.wheel_torque_demand_Nm = last_driver_.torque_request_Nm;
+  s.vehicle_accel_demand_m_s2 = reference_.sample(static_cast<double>(step_index_) *
+                                                  cal_.control_period_s).accel_m_s2;
+  s.gear = static_cast<std::uint8_t>(hhv::model::gear_for_speed(cal_.model, vehicle_.speed_m_s()));
+  s.engine_speed_rad_s = engine_.state().speed_rad_s;
+  s.engine_torque_Nm = engine_.state().torque_Nm;
+  s.fuel_rate_g_s = engine_.state().fuel_rate_g_s;
+  s.motor_swash_ratio = actuator_.position();
+  s.pump_swash_ratio = last_cvt_.pump_ratio;
+  s.cvt_pressure_Pa = last_cvt_.pressure_Pa;
+  const auto phase = step_index_ + 1 >= total_steps_ ? hhv::can::SyncPhase::end_of_cycle
+                                                     : hhv::can::SyncPhase::running;
+  const auto sim_ms = static_cast<std::uint16_t>((now_us() / 1000U) & 0xFFFFU);
+  sensors_.emit(s, static_cast<std::uint32_t>(step_index_), phase, sim_ms, out);
+}
+
+void Plant::on_frame(const hhv::can::Frame& f, std::uint64_t /*now_us*/) {
+  link_.on_frame(f, step_index_);
+}
+
+void Plant::advance() {
+  if (finished()) return;
+  const hhv::model::Calibration<double>& m = cal_.model;
+
+  // Phase 0 (once per control step): the command and the gear.
+  const CommandDecision cmd = link_.decide(step_index_);
+  if (cmd.timed_out && cal_.expect_controller) {
+    ++command_timeout_steps_;
+    if (!in_timeout_) ++command_timeouts_;
+  }
+  in_timeout_ = cmd.timed_out;
+  gear_ = hhv::model::gear_for_speed(m, vehicle_.speed_m_s());  // Table 3-7
+  const double gearbox_ratio = hhv::model::gear_ratio(m, gear_);
+  const double r = m.wheel_radius_m;
+  const double v_start = vehicle_.speed_m_s();
+  const double t0 = static_cast<double>(step_index_) * cal_.control_period_s;
+
+  CvtCeiling ceiling{};
+  double max_wheel_torque = 0.0;
+  EngineState engine_state = engine_.state();
+  VehicleStep vstep{};
+  for (std::uint32_t i = 0; i < substeps_; ++i) {
+    const double t = t0 + static_cast<double>(i) * dt_s_;
+    // 1. reference
+    const CycleSample ref = reference_.sample(t);
+    const double v0 = vehicle_.speed_m_s();
+    const double wheel_speed0 = v0 / r;  // Eq. 2.6
+    // 2. engine limit: WOT at the engine speed (kinematic with the mechanical path alone; the
+    //    model's Πe/Te of the previous internal step while the CVT carries power).
+    const double alpha_now = actuator_.position();
+    const double engine_speed_est = (alpha_now > 0.0 && last_point_.loaded)
+                                        ? last_point_.engine_speed_rad_s
+                                        : powertrain_.coupled_engine_speed_rad_s(wheel_speed0,
+                                                                                 gearbox_ratio);
+    max_wheel_torque = powertrain_.max_wheel_torque_Nm(engine_.max_torque_Nm(engine_speed_est),
+                                                       gearbox_ratio, alpha_now);
+    // 3. driver
+    last_driver_ = driver_.step(dt_s_, ref, v0, max_wheel_torque);
+    const double drive_Nm = std::max(0.0, last_driver_.torque_request_Nm);
+    const double brake_Nm = std::max(0.0, -last_driver_.torque_request_Nm);
+    // 4. CVT limits and 5. actuator
+    ceiling = cvt_ceiling(m, cal_.cvt_limits, wheel_speed0, drive_Nm);
+    if (actuator_.step(cmd.alpha_m, ceiling.alpha_max)) {
+      switch (ceiling.binding) {
+        case CvtLimit::motor_speed: motor_speed_limited_s_ += dt_s_; break;
+        case CvtLimit::pump_speed: pump_speed_limited_s_ += dt_s_; break;
+        case CvtLimit::pressure: pressure_limited_s_ += dt_s_; break;
+        case CvtLimit::none: break;  // no drive torque: the CVT carries nothing
+      }
+    }
+    // 6. vehicle
+    vstep = vehicle_.step(dt_s_, drive_Nm, brake_Nm);
+    const double wheel_speed = vstep.mean_speed_m_s / r;  // Eq. 2.6
+    // 7. powertrain: no power through the CVT without drive torque.
+    const double alpha_eff = drive_Nm > 0.0 ? actuator_.position() : 0.0;
+    last_point_ = powertrain_.operating_point(wheel_speed, drive_Nm, gearbox_ratio, alpha_eff);
+    last_cvt_ = cvt_point(m, wheel_speed, drive_Nm, alpha_eff);
+    // 8. engine
+    engine_state = engine_.step(dt_s_, last_point_.engine_speed_rad_s, last_point_.engine_torque_Nm,
+                                last_point_.engine_power_W, last_point_.bsfc_g_per_kWh,
+                                last_point_.fuel_map_g_s);
+    // 9. ledger and tracking
+    const double fuel_J = engine_state.fuel_rate_g_s * fuel_J_per_g_ * dt_s_;
+    const double brake_power_J = last_point_.engine_power_W * dt_s_;
+    ledger_.fuel_J += fuel_J;
+    if (engine_state.at_idle_floor) ledger_.idle_fuel_J += fuel_J;
+    ledger_.engine_brake_J += brake_power_J;
+    ledger_.engine_loss_J += fuel_J - brake_power_J;
+    ledger_.drivetrain_loss_J += brake_power_J - vstep.work.drive_J;
+    ledger_.wheel_drive_J += vstep.work.drive_J;
+    ledger_.aero_J += vstep.work.aero_J;
+    ledger_.rolling_J += vstep.work.rolling_J;
+    ledger_.brake_J += vstep.work.brake_J;
+    ledger_.grade_J += vstep.work.grade_J;
+    const double err = std::fabs(last_driver_.speed_error_m_s);
+    speed_error_sq_sum_ += err * err;
+    speed_error_max_ = std::max(speed_error_max_, err);
+    ++internal_steps_;
+    if (last_driver_.saturated_high) torque_limited_s_ += dt_s_;
+    if (last_cvt_.pressure_Pa > cal_.cvt_limits.max_pressure_Pa) pressure_over_max_s_ += dt_s_;
+    if (engine_state.over_wot) over_wot_s_ += dt_s_;
+    if (engine_state.over_speed) over_speed_s_ += dt_s_;
+  }
+  ledger_.kinetic_end_J = vehicle_.kinetic_energy_J();
+  ++step_index_;
+
+  // The row of this step: end-of-step state, instantaneous values of the last internal step.
+  const double t_end = static_cast<double>(step_index_) * cal_.control_period_s;
+  const CycleSample ref_end = reference_.sample(t_end);
+  StepRecord& rec = record_;
+  rec.step = step_index_ - 1;
+  rec.time_s = t_end;
+  rec.cycle_speed_m_s = ref_end.speed_m_s;
+  rec.cycle_accel_m_s2 = ref_end.accel_m_s2;
+  rec.vehicle_speed_m_s = vehicle_.speed_m_s();
+  rec.accel_m_s2 = (vehicle_.speed_m_s() - v_start) / cal_.control_period_s;
+  rec.distance_m = vehicle_.position_m();
+  rec.speed_error_m_s = ref_end.speed_m_s - vehicle_.speed_m_s();
+  rec.wheel_speed_rad_s = last_point_.wheel_speed_rad_s;
+  rec.wheel_torque_demand_Nm = last_driver_.torque_request_Nm;
+  rec.wheel_torque_Nm = std::max(0.0, last_driver_.torque_request_Nm);
+  rec.brake_torque_Nm = std::max(0.0, -last_driver_.torque_request_Nm);
+  rec.max_wheel_torque_Nm = max_wheel_torque;
+  rec.gear = gear_;
+  rec.engine_speed_rad_s = engine_state.speed_rad_s;
+  rec.engine_torque_Nm = engine_state.torque_Nm;
+  rec.engine_power_W = engine_state.brake_power_W;
+  rec.fuel_rate_g_s = engine_state.fuel_rate_g_s;
+  rec.fuel_g = engine_.fuel_g();
+  rec.motor_cmd = cmd.alpha_m;
+  rec.motor_actual = actuator_.position();
+  rec.motor_ceiling = ceiling.alpha_max;
+  rec.pump_ratio = last_cvt_.pump_ratio;
+  rec.pressure_Pa = last_cvt_.pressure_Pa;
+  rec.drivetrain_efficiency = last_point_.drivetrain_efficiency;
+  const double fuel_power_W = engine_state.fuel_rate_g_s * fuel_J_per_g_;
+  rec.efficiency = (last_point_.loaded && fuel_power_W > 0.0)
+                       ? 2.0 * last_point_.wheel_torque_Nm * last_point_.wheel_speed_rad_s /
+                             fuel_power_W
+                       : 0.0;
+  rec.command_fresh = cmd.fresh;
+  rec.command_timed_out = cmd.timed_out;
+  rec.torque_limited = last_driver_.saturated_high;
+  rec.idle_fuel = engine_state.at_idle_floor;
+}
+
+PlantSummary Plant::summary() const {
+  PlantSummary s;
+  s.steps = step_index_;
+  s.duration_s = static_cast<double>(step_index_) * cal_.control_period_s;
+  s.distance_m = vehicle_.position_m();
+  s.fuel_g = engine_.fuel_g();
+  s.idle_fuel_g = ledger_.idle_fuel_J / fuel_J_per_g_;
+  const double miles = s.distance_m / 1609.344;
+  const double gallons = s.fuel_g * 1e-3 / cal_.model.fuel_density_kg_m3 / 0.003785411784;
+  s.fuel_economy_mpg = gallons > 0.0 ? miles / gallons : 0.0;
+  s.avg_efficiency_pct = ledger_.fuel_J > 0.0 ? 100.0 * ledger_.wheel_drive_J / ledger_.fuel_J : 0.0;
+  s.speed_error_max_mps = speed_error_max_;
+  s.speed_error_rms_mps =
+      internal_steps_ > 0 ? std::sqrt(speed_error_sq_sum_ / static_cast<double>(internal_steps_))
+                          : 0.0;
+  s.energy = ledger_;
+  s.closure_error_pct = ledger_.closure_error_pct();
+  s.torque_limited_s = torque_limited_s_;
+  s.motor_speed_limited_s = motor_speed_limited_s_;
+  s.pump_speed_limited_s = pump_speed_limited_s_;
+  s.pressure_limited_s = pressure_limited_s_;
+  s.pressure_over_max_s = pressure_over_max_s_;
+  s.engine_over_wot_s = over_wot_s_;
+  s.engine_over_speed_s = over_speed_s_;
+  s.command_timeouts = command_timeouts_;
+  s.command_timeout_steps = command_timeout_steps_;
+  s.commands_accepted = link_.counters().commands_accepted;
+  s.commands_stale = link_.counters().commands_stale;
+  s.e2e_errors = link_.counters().e2e_errors();
+  s.sensor_saturations = sensors_.counters().saturated_values;
+  s.model_evaluations = powertrain_.refreshes();
+  return s;
+}
+
+}  // namespace hhv::plant

@@ -1,0 +1,33 @@
+// Every parameter of the dynamic plant in one struct: the thesis' model calibration plus the
+// driver, engine idle, actuator, CVT limits, step sizes and bus timeout (docs/plant.md lists all).
+#pragma once
+#include <cstdint>
+
+#include "hhv/model/calibration.hpp"
+#include "plant/actuator.hpp"
+#include "plant/cvt_limits.hpp"
+#include "plant/driver.hpp"
+#include "plant/engine.hpp"
+#include "plant/powertrain.hpp"
+
+namespace hhv::plant {
+
+/// The plant's calibration. Defaults: the thesis' 1997 Ford Ranger and the documented
+/// assumptions of docs/plant.md. A plain aggregate; Plant's constructor validates it.
+struct PlantCalibration {
+  hhv::model::Calibration<double> model{};  ///< the thesis' vehicle, engine, CVT (Appendix A)
+  double control_period_s = 0.01;  ///< one lockstep step: the DBC's 10 ms cycle time
+  double internal_step_s = 0.001;  ///< fixed integration step; must divide control_period_s
+  DriverParams driver{};
+  EngineParams engine{};
+  ActuatorParams actuator{};
+  CvtLimitParams cvt_limits{};
+  PowertrainParams powertrain{};
+  /// A command is usable for this long after the step it answers; then α̂m falls back to 0.
+  double command_timeout_s = 0.03;
+  /// false: no controller on the bus (`hhv run --controller off`): the fallback α̂m = 0 is the
+  /// plan, not a fault, and is not counted as a timeout.
+  bool expect_controller = true;
+};
+
+}  // namespace hhv::plant

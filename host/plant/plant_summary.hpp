@@ -1,0 +1,43 @@
+// What one plant run amounts to: distance, fuel and economy, efficiency, speed tracking, the
+// energy ledger with its closure, limit activity, and the bus faults seen.
+#pragma once
+#include <cstdint>
+
+#include "plant/energy_ledger.hpp"
+
+namespace hhv::plant {
+
+/// Totals of a run (or of the part run so far).
+struct PlantSummary {
+  std::uint64_t steps = 0;
+  double duration_s = 0.0;
+  double distance_m = 0.0;
+  double fuel_g = 0.0;                  ///< idle included
+  double idle_fuel_g = 0.0;             ///< the part burnt at the idle floor
+  /// distance (miles) / fuel volume (US gallons), fuel density from the model's calibration
+  double fuel_economy_mpg = 0.0;
+  /// wheel drive work / fuel energy × 100 (braking energy is counted as delivered work)
+  double avg_efficiency_pct = 0.0;
+  double speed_error_max_mps = 0.0;     ///< max |cycle − vehicle| over internal steps
+  double speed_error_rms_mps = 0.0;     ///< rms over internal steps
+  EnergyLedger energy{};                ///< J per component
+  double closure_error_pct = 0.0;       ///< |fuel − sinks| / fuel × 100
+  // Limits: time (s) the limit was active.
+  double torque_limited_s = 0.0;        ///< driver cut to the WOT-derived limit
+  double motor_speed_limited_s = 0.0;   ///< α̂m cut by the motor speed limit
+  double pump_speed_limited_s = 0.0;    ///< α̂m cut by the pump speed limit
+  double pressure_limited_s = 0.0;      ///< α̂m cut by the pressure limit
+  double pressure_over_max_s = 0.0;     ///< pressure above the maximum (not relievable at α̂m = 0)
+  double engine_over_wot_s = 0.0;       ///< engine torque above its WOT line
+  double engine_over_speed_s = 0.0;     ///< engine speed above its maximum
+  // The bus.
+  std::uint64_t command_timeouts = 0;       ///< entries into the α̂m = 0 fallback
+  std::uint64_t command_timeout_steps = 0;  ///< control steps spent in the fallback
+  std::uint64_t commands_accepted = 0;
+  std::uint64_t commands_stale = 0;         ///< good frames echoing another step
+  std::uint64_t e2e_errors = 0;             ///< on ECU frames: CRC, DLC, counter, range
+  std::uint64_t sensor_saturations = 0;     ///< plant values clipped to their DBC range
+  std::uint64_t model_evaluations = 0;      ///< full evaluate_at_wheel calls (efficiency refresh)
+};
+
+}  // namespace hhv::plant
