@@ -54,10 +54,11 @@ struct ControllerCalibration {
   /// the conventional vehicle by design, Eq. 2.38). Must be > 0.
   Real degraded_ramp_per_s = Real(10);
   /// Hysteresis on the predicted gain Η(α̂m*) − Η(0): the CVT engages when the gain exceeds
-  /// engage_gain and disengages when it falls below release_gain. Defaults 0.005 and 0.001
-  /// (0.5 and 0.1 efficiency points). Need 0 ≤ release_gain ≤ engage_gain.
-  Real engage_gain = Real(0.005);
-  Real release_gain = Real(0.001);
+  /// engage_gain and disengages when it falls below release_gain. Defaults 0.002 and 0.0005
+  /// (0.2 and 0.05 efficiency points; the model's gains are mostly 0.1–3 points).
+  /// Need 0 ≤ release_gain ≤ engage_gain.
+  Real engage_gain = Real(0.002);
+  Real release_gain = Real(0.0005);
   /// While engaged, the target α̂m follows the optimum only when it moves by more than this
   /// (no chatter from a flat objective). Default 0.01. Need 0 ≤ target_deadband < 1.
   Real target_deadband = Real(0.01);

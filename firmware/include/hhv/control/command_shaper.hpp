@@ -27,6 +27,10 @@ struct ShaperRequest {
   Real predicted_gain = Real(0);  ///< Η(α̂m*) − Η(0)
 };
 
+/// A command within this of its target is put on it (far below ECU_COMMAND's 1e-4 resolution).
+template <typename Real>
+inline constexpr Real kCommandSnap = Real(1e-6);
+
 /// True if `x` is neither NaN nor infinite. Cost: O(1).
 template <typename Real>
 bool is_finite(Real x) noexcept {
@@ -63,8 +67,11 @@ Real shape_command(const ControllerCalibration<Real>& cal, ShaperState<Real>& s,
   if (r.ramp_to_zero) {
     s.engaged = false;
     s.target = Real(0);
-    s.command = clamp_finite(step_towards(s.command, Real(0), cal.degraded_ramp_per_s * dt),
-                             Real(0), Real(1));
+    Real next = step_towards(s.command, Real(0), cal.degraded_ramp_per_s * dt);
+    if (next < kCommandSnap<Real>) {
+      next = Real(0);
+    }
+    s.command = clamp_finite(next, Real(0), Real(1));
     return s.command;
   }
   bool allowed = r.allowed;
@@ -89,6 +96,9 @@ Real shape_command(const ControllerCalibration<Real>& cal, ShaperState<Real>& s,
     }
   }
   Real next = step_towards(s.command, s.target, cal.rate_limit_per_s * dt);
+  if (std::fabs(next - s.target) < kCommandSnap<Real>) {
+    next = s.target;  // rounding of the rate-limited steps must not leave a 1e-16 residue
+  }
   if (!is_finite(next)) {
     count_up(s.nonfinite_rejections);
     next = Real(0);

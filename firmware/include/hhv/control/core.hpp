@@ -73,7 +73,9 @@ InputFaults implausible_inputs(const Inputs<Real>& in) noexcept {
 
 /// One fixed control step of the pure core.
 ///  1. Range-checks the values of received inputs (NaN/inf/out of range → range fault).
-///  2. Supervises (supervisor.hpp's table): INIT, STANDBY/ACTIVE, DEGRADED.
+///  2. Supervises (supervisor.hpp's table): INIT, STANDBY/ACTIVE, DEGRADED. In INIT and
+///     DEGRADED, and in the step that enters STANDBY from them, the command ramps to 0 and no
+///     model evaluation runs.
 ///  3. In STANDBY/ACTIVE, gates: the CVT may engage only when the wheel speed exceeds
 ///     min_wheel_speed_rad_s, the wheel torque demand exceeds min_wheel_torque_Nm and a gear
 ///     (1..5) is in; then chooses α̂m* by maximising the overall efficiency Η (Eq. 2.54)
@@ -100,7 +102,12 @@ void core_step(const ControllerCalibration<Real>& cal, const hhv::model::BsfcPol
     out.faults.mask[i] = validity[i].faults;
   }
   // 2. Fault and recovery transitions.
+  const State before = st.supervisor.state;
   const State state = supervise(st.supervisor, health_of(validity), cal.recovery_good_steps);
+  // The step that enters STANDBY from INIT or DEGRADED still commands like the state it left
+  // (one transition per step): the CVT may engage from the next step on.
+  const bool entering_standby =
+      state == State::standby && (before == State::init || before == State::degraded);
   out.good_step_run = st.supervisor.good_step_run;
   out.sync_step_echo = in.sync_step;
   out.command_valid = state != State::init;
@@ -112,12 +119,14 @@ void core_step(const ControllerCalibration<Real>& cal, const hhv::model::BsfcPol
   out.model_evaluations = 0;
 
   ShaperRequest<Real> request{};
-  if (state == State::init || state == State::degraded) {
+  if (state == State::init || state == State::degraded || entering_standby) {
     request.ramp_to_zero = true;
-    out.inactive_reason = state == State::init ? InactiveReason::init : InactiveReason::degraded;
+    const State reason_state = entering_standby ? before : state;
+    out.inactive_reason =
+        reason_state == State::init ? InactiveReason::init : InactiveReason::degraded;
     out.motor_displacement_command = shape_command(cal, st.shaper, request);
     out.target_motor_displacement = st.shaper.target;
-    out.state = state_after_command(st.supervisor, out.motor_displacement_command);
+    out.state = state;
     return;
   }
   request.ramp_to_zero = false;

@@ -60,7 +60,9 @@ class InputMonitor {
   /// Checks one frame of input `id` received at `now_us` — DLC, E2E (CRC, counter), then the
   /// codec's decode (range) — and, if it is valid, writes the decoded message to `msg` and marks
   /// the input fresh. On any fault `msg` is untouched, the fault bit is kept until the next
-  /// evaluate() and the input's counter grows. Returns what became of the frame.
+  /// evaluate() and the input's counter grows. A counter jump no larger than the number of
+  /// frames just dropped for their CRC or DLC is not a counter fault (those losses are already
+  /// reported). Returns what became of the frame.
   /// Cost: 18 CRC table look-ups plus the decode's bit reads; no heap.
   template <typename Msg>
   FrameResult accept(InputId id, const hhv::can::Frame& frame, std::uint64_t now_us,
@@ -70,20 +72,30 @@ class InputMonitor {
     const hhv::can::E2eCheck check = hhv::can::e2e::check(frame, Msg::kDataId, ch.e2e);
     switch (check.status) {
       case hhv::can::E2eStatus::wrong_dlc:
+        note_unsequenced_drop(ch);
         return fail(ch, fault::kDlc, ch.counters.dlc_errors, FrameResult::wrong_dlc);
       case hhv::can::E2eStatus::crc_mismatch:
+        note_unsequenced_drop(ch);
         return fail(ch, fault::kCrc, ch.counters.crc_errors, FrameResult::crc_mismatch);
       case hhv::can::E2eStatus::repeated:
+        ch.dropped_unsequenced = 0;
         return fail(ch, fault::kCounter, ch.counters.counter_errors,
                     FrameResult::counter_repeated);
       case hhv::can::E2eStatus::skipped:
-        return fail(ch, fault::kCounter, ch.counters.counter_errors,
-                    FrameResult::counter_skipped);
+        // Frames this monitor dropped for their CRC or DLC are already faults of their own;
+        // the gap they leave in the sequence is not a second one.
+        if (check.lost_frames > ch.dropped_unsequenced) {
+          ch.dropped_unsequenced = 0;
+          return fail(ch, fault::kCounter, ch.counters.counter_errors,
+                      FrameResult::counter_skipped);
+        }
+        break;
       case hhv::can::E2eStatus::ok:
       case hhv::can::E2eStatus::initial:
       case hhv::can::E2eStatus::bad_counter:  // protect() only; cannot come from check()
         break;
     }
+    ch.dropped_unsequenced = 0;
     Msg decoded{};
     const hhv::can::Status status = hhv::can::decode(frame, decoded);
     if (status != hhv::can::Status::ok) {
@@ -150,6 +162,7 @@ class InputMonitor {
     InputCounters counters{};
     std::uint64_t last_valid_us = 0;
     std::uint8_t pending_faults = fault::kNone;
+    std::uint8_t dropped_unsequenced = 0;  ///< CRC/DLC drops since the last CRC-good frame
     bool received = false;
     bool timed_out = false;
   };
@@ -159,6 +172,12 @@ class InputMonitor {
     ch.pending_faults = static_cast<std::uint8_t>(ch.pending_faults | bit);
     count_up(counter);
     return result;
+  }
+
+  static void note_unsequenced_drop(Channel& ch) noexcept {
+    if (ch.dropped_unsequenced < 15U) {
+      ++ch.dropped_unsequenced;
+    }
   }
 
   void note_time(std::uint64_t now_us) noexcept {
