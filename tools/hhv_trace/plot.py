@@ -60,7 +60,7 @@ def _series(trace: Trace, msg: str, sig: str):
 def _save(fig, out_dir: Path, name: str, written: List[Path]) -> None:
     path = out_dir / name
     fig.tight_layout()
-    fig.savefig(path)
+    fig.savefig(path, bbox_inches="tight")
     plt.close(fig)
     written.append(path)
 
@@ -83,9 +83,11 @@ def plot_speed(trace, out_dir, written, skipped, cycle=None):
         ax.plot(cycle[0], cycle[1], color="0.6", lw=2.5, label="cycle target")
     ax.plot(s[0], s[1], color="C0", lw=1.2, label="vehicle speed (PLANT_WHEEL)")
     ax.set_ylabel("speed [m/s]")
+    top = max(float(np.nanmax(s[1])), float(cycle[1].max()) if cycle is not None else 0.0)
+    ax.set_ylim(min(0.0, float(np.nanmin(s[1]))) - 0.5, max(1.0, top) * 1.3)
     sec = ax.secondary_yaxis("right", functions=(lambda v: v * MPH_PER_M_S, lambda v: v / MPH_PER_M_S))
     sec.set_ylabel("[mph]")
-    ax.legend(loc="upper left")
+    ax.legend(loc="upper center", ncol=2)
     ax.set_title(_title(trace, "Vehicle speed" + (" against the cycle" if cycle is not None else "")))
     if rows == 2:
         axes[1].plot(accel[0], accel[1], color="C2", lw=1.0)
@@ -107,11 +109,12 @@ def plot_alpha(trace, out_dir, written, skipped):
         ax.plot(meas[0], meas[1], color="0.6", lw=2.0, label=r"measured $\hat\alpha_m$ (PLANT_CVT)")
     if cmd is not None:
         ax.plot(cmd[0], cmd[1], color="C1", lw=1.0, label=r"commanded $\hat\alpha_m$ (ECU_COMMAND)")
-    ax.set_ylim(-0.05, 1.05)
+    ax.set_ylim(-0.05, 1.3)
+    ax.set_yticks([0, 0.2, 0.4, 0.6, 0.8, 1.0])
     ax.set_xlabel("time [s]")
     ax.set_ylabel(r"motor displacement $\hat\alpha_m$ [–]")
     ax.set_title(_title(trace, r"CVT control input $\hat\alpha_m$ (cf. thesis Figs. 4-2, 4-6)"))
-    ax.legend(loc="upper right")
+    ax.legend(loc="upper center", ncol=2)
     _save(fig, out_dir, "alpha.png", written)
 
 
@@ -123,14 +126,14 @@ def plot_efficiency(trace, out_dir, written, skipped):
         return
     fig, ax = plt.subplots(figsize=(8.0, 3.8))
     if conv is not None:
-        ax.plot(conv[0], conv[1], color="0.55", lw=1.0, label="conventional vehicle")
-    ax.plot(hyb[0], hyb[1], color="C3", lw=1.0, label="hybrid, commanded point (Eq. 2.60)")
+        ax.plot(conv[0], conv[1], color="0.4", lw=1.4, ls="--", label="conventional vehicle", zorder=3)
+    ax.plot(hyb[0], hyb[1], color="C3", lw=1.0, label="hybrid at the commanded point (Eq. 2.54)")
     ax.set_xlabel("time [s]")
     ax.set_ylabel("predicted vehicle efficiency [%]")
     top = max(float(np.nanmax(hyb[1])), float(np.nanmax(conv[1])) if conv is not None else 0.0)
-    ax.set_ylim(0, max(5.0, top * 1.15))
+    ax.set_ylim(0, max(5.0, top * 1.35))
     ax.set_title(_title(trace, "Vehicle efficiency, ECU_STATUS (cf. thesis Figs. 4-1, 4-5)"))
-    ax.legend(loc="upper right")
+    ax.legend(loc="upper center", ncol=2)
     _save(fig, out_dir, "efficiency.png", written)
 
 
@@ -146,7 +149,8 @@ def plot_constraints(trace, out_dir, written, skipped):
     a1.plot(t, wot, color="k", lw=1.0, ls="--", label="WOT limit at this speed (Eq. 2.49)")
     a1.plot(trq[0], trq[1], color="C0", lw=1.0, label="engine torque (PLANT_ENGINE)")
     a1.set_ylabel("torque [N·m]")
-    a1.legend(loc="lower right")
+    a1.set_ylim(min(0.0, float(np.nanmin(trq[1]))) - 10, float(np.nanmax(wot)) * 1.35)
+    a1.legend(loc="upper center", ncol=2)
     a1.set_title(_title(trace, "Engine constraints (cf. thesis Figs. 4-3, 4-7)"))
     a2.axhline(engine_map.MIN_SPEED_RAD_S / RPM_TO_RAD_S, color="k", ls="--", lw=1.0)
     a2.axhline(engine_map.MAX_SPEED_RAD_S / RPM_TO_RAD_S, color="k", ls="--", lw=1.0,
@@ -154,8 +158,8 @@ def plot_constraints(trace, out_dir, written, skipped):
     a2.plot(t, rpm, color="C1", lw=1.0, label="engine speed")
     a2.set_ylabel("engine speed [rpm]")
     a2.set_xlabel("time [s]")
-    a2.set_ylim(0, 5600)
-    a2.legend(loc="upper right", ncol=2)
+    a2.set_ylim(0, 6800)
+    a2.legend(loc="upper center", ncol=2)
     _save(fig, out_dir, "constraints.png", written)
 
 
@@ -173,23 +177,23 @@ def plot_bsfc(trace, out_dir, written, skipped):
     W, T = np.meshgrid(w, tq)
     B = engine_map.bsfc_g_per_kWh(W, T)
     B = np.where(T <= engine_map.wot_torque_Nm(W), B, np.nan)  # only below the WOT line
-    fig, ax = plt.subplots(figsize=(8.0, 5.0))
-    levels = [240, 245, 250, 260, 275, 300, 350, 400, 500, 600, 700]
+    fig, ax = plt.subplots(figsize=(8.0, 5.4))
+    levels = [240, 245, 250, 260, 275, 300, 350, 400, 500]
     cs = ax.contour(rpm, tq, B, levels=levels, colors="0.45", linewidths=0.8)
     ax.clabel(cs, fmt="%d", fontsize=8)
-    ax.plot(rpm, wot, color="k", lw=2.0, label="WOT line (Eq. 2.49)")
+    ax.plot(rpm, wot, color="k", lw=2.0, label="WOT line, Eq. 2.49")
     er, et = spd[1], trq[1]
     n = min(er.size, et.size)
     er, et = er[:n], et[:n]
-    ax.scatter(er, et, s=6, color="C3", alpha=0.35, edgecolors="none",
-               label=f"operating points (PLANT_ENGINE, {n} samples)")
-    ax.plot([], [], color="0.45", lw=0.8, label="BSFC isolines [g/kWh] (Eqs. 3.1–3.2)")
-    ax.set_xlim(0, rpm_hi * 1.02)
+    ax.scatter(er, et, s=10, color="C3", alpha=0.4, edgecolors="none",
+               label=f"operating points ({n} samples)")
+    ax.plot([], [], color="0.45", lw=0.8, label="BSFC isolines, g/kWh (Eqs. 3.1–3.2)")
+    ax.set_xlim(800, rpm_hi + 200)
     ax.set_ylim(min(0.0, float(np.nanmin(et)) if n else 0.0) - 5, float(wot.max()) * 1.12)
     ax.set_xlabel("engine speed [rpm]")
     ax.set_ylabel("engine torque [N·m]")
     ax.set_title(_title(trace, "Engine operating points on the scaled BSFC map (cf. thesis Fig. 3-6)"))
-    ax.legend(loc="lower right")
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=3, markerscale=2.0, frameon=False)
     _save(fig, out_dir, "bsfc.png", written)
 
 

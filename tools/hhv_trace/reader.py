@@ -180,6 +180,11 @@ def read_messages(path: Path, problems: ReadProblems, progress: bool = True) -> 
                         except Exception:
                             pass
                 yield msg
+        declared = getattr(reader, "file_size", None)  # BLF headers declare their size
+        if isinstance(declared, int) and 0 < total < declared and not problems.truncated:
+            problems.truncated = True
+            problems.note(f"{suffix} file is {total} bytes but its header declares {declared}: "
+                          f"truncated after {n} frames")
         try:
             reader.stop()
         except Exception:

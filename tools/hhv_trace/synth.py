@@ -73,6 +73,41 @@ def constant_run(speed_m_s: float, fuel_rate_g_s: float, alpha_hat_m: float = 0.
     return profile
 
 
+def from_reference_samples(csv_path: Path, rpm_per_rad_s: float = 1 / 0.1047):
+    """A profile replaying `hhv reference --samples CSV` (the thesis' quasi-static run): each
+    sample's values hold for its dt (to the next sample) in 10 ms steps, so the trace's
+    sample-and-hold sums equal the reference's own rectangle sums. Returns (n_steps, profile)."""
+    import csv
+
+    with open(csv_path, newline="") as f:
+        rows = [{k: float(v) for k, v in r.items()} for r in csv.DictReader(f)]
+    if not rows:
+        raise ValueError(f"{csv_path}: no samples")
+    step_rows = []
+    for i, r in enumerate(rows):
+        dt = rows[i + 1]["time_s"] - r["time_s"] if i + 1 < len(rows) else (
+            r["time_s"] - rows[i - 1]["time_s"] if i else 1.0)
+        step_rows.extend([i] * int(round(dt / STEP_S)))
+
+    def profile(k: int):
+        r = rows[step_rows[k]]
+        v, a, alpha = r["speed_m_s"], r["accel_m_s2"], r["alpha_hat_m"]
+        active = alpha > 0
+        reason = 0 if active else (2 if v <= 0 else (3 if a < 0 else 4))
+        return {
+            "PLANT_WHEEL": {"VehicleSpeed": v, "RearWheelSpeed": v / 0.305},
+            "PLANT_DEMAND": {"VehicleAccelDemand": a},
+            "PLANT_ENGINE": {"EngineSpeed": r["engine_speed_rad_s"] * rpm_per_rad_s,
+                             "EngineTorque": r["engine_torque_Nm"], "FuelRate": r["fuel_rate_g_s"]},
+            "PLANT_CVT": {"MotorSwashRatio": alpha, "CvtPressure": 206.8},
+            "ECU_COMMAND": {"CmdValid": 1, "CmdMotorDisplacement": alpha},
+            "ECU_STATUS": {"EcuState": 2 if active else 1, "InactiveReason": reason,
+                           "PredEffOverall": 100 * r["efficiency"],
+                           "PredEffConventional": 100 * r["conventional_efficiency"]},
+        }
+    return len(step_rows), profile
+
+
 def write(path: Path, messages: Iterable[can.Message]) -> int:
     """Writes `messages` with can.Logger (format by extension). Returns how many."""
     n = 0
@@ -81,3 +116,31 @@ def write(path: Path, messages: Iterable[can.Message]) -> int:
             writer.on_message_received(msg)
             n += 1
     return n
+
+
+def main(argv=None) -> int:
+    """`python -m hhv_trace.synth --reference SAMPLES.csv -o OUT.log`: a trace replaying a
+    reference run (for examples when no `hhv run` trace is at hand)."""
+    import argparse
+    import sys
+
+    from hhv_trace.paths import default_dbc, load_dbc
+    from hhv_trace.errors import TraceError
+
+    ap = argparse.ArgumentParser(prog="python -m hhv_trace.synth")
+    ap.add_argument("--reference", type=Path, required=True, help="CSV of `hhv reference --samples`")
+    ap.add_argument("-o", "--output", type=Path, required=True, help="log to write (any python-can format)")
+    ap.add_argument("--dbc", type=Path, default=None)
+    args = ap.parse_args(argv)
+    try:
+        db = load_dbc(args.dbc or default_dbc())
+        n, profile = from_reference_samples(args.reference)
+    except (TraceError, OSError, ValueError, KeyError) as exc:
+        print(f"synth: error: {exc}", file=sys.stderr)
+        return 2
+    print(f"{args.output}: {write(args.output, steps(db, n, profile))} frames", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
