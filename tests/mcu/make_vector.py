@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
-# Writes a vector for the vector runner (docs/mcu.md): `eval` or `optimise` records from an EPA
-# drive cycle (mph x 0.45, backward-difference acceleration, as Appendix B) and hard points.
+# Writes a vector for the vector runner (docs/mcu.md): `eval`/`optimise` records from an EPA
+# drive cycle (mph x 0.45, backward differences, as Appendix B) or controller frames and steps.
 """Make an input vector for hhv_vector_runner.
 
 Every number is written as the hex float of its float32 rounding, so the float MCU image, the
@@ -89,15 +89,105 @@ def hard_point_records(start_us):
     return [(start_us + 1000 * k, v, a, alpha) for k, (v, a, alpha, _) in enumerate(HARD_POINTS)]
 
 
+# Road load of one driven wheel (Eq. 2.7) with Table 3-1 and Section 3.2's constants.
+MASS_KG, WHEEL_RADIUS_M, WHEEL_INERTIA_KG_M2 = 1347.1, 0.305, 13.0
+DRAG_COEFFICIENT, FRONTAL_AREA_M2, ROLLING_COEFFICIENT = 0.4, 2.0, 0.01
+AIR_DENSITY_KG_M3, GRAVITY_M_S2 = 1.2041, 9.81
+GEAR_UPSHIFT_M_S = (4.47, 8.49, 12.5, 17.5)  # Table 3-7
+GEAR_RATIOS = (2.47, 1.87, 1.47, 1.00, 0.75)  # Table 3-7
+DIFFERENTIAL_RATIO = 3.55  # Table 3-8
+STEP_US = 10000  # the controller's 10 ms step (hhv::control::ControllerCalibration)
+
+
+def wheel_torque_Nm(v, a):
+    """Eq. 2.7 with ω = v/r (Eq. 2.6), one of the two driven wheels."""
+    r = WHEEL_RADIUS_M
+    omega, omega_dot = v / r, a / r
+    return ((0.5 * MASS_KG * r * r + WHEEL_INERTIA_KG_M2) * omega_dot
+            + 0.25 * AIR_DENSITY_KG_M3 * DRAG_COEFFICIENT * FRONTAL_AREA_M2 * r ** 3 * omega ** 2
+            + 0.5 * MASS_KG * GRAVITY_M_S2 * r * ROLLING_COEFFICIENT)
+
+
+def gear_for_speed(v):
+    """Gear 1..5 of Table 3-7's shift schedule."""
+    for gear, limit in enumerate(GEAR_UPSHIFT_M_S, start=1):
+        if v <= limit:
+            return gear
+    return 5
+
+
+def controller_records(samples, start_s, seconds, wheel_dropout_s=None, corrupt_at_s=None):
+    """Frame and step records of a lockstep run over `seconds` of the schedule from `start_s`:
+    each 10 ms step sends PLANT_SYNC, PLANT_WHEEL, PLANT_DEMAND, PLANT_ENGINE, PLANT_CVT
+    (cantools + can_dbc/hhv.dbc, E2E-protected by hhv_trace.synth), then a `step`.
+    `wheel_dropout_s` = (from, to): PLANT_WHEEL is not sent then (a timeout fault);
+    `corrupt_at_s`: that step's PLANT_DEMAND has its CRC byte flipped (a CRC fault)."""
+    import pathlib
+    import cantools
+    from hhv_trace import synth
+
+    dbc = pathlib.Path(__file__).resolve().parents[2] / "can_dbc" / "hhv.dbc"
+    db = cantools.database.load_file(str(dbc))
+    times = [t for t, _ in samples]
+    speeds = [mph * MPH_TO_M_S for _, mph in samples]
+    n_steps = int(round(seconds * 1e6 / STEP_US))
+
+    def speed_and_accel(t):
+        i = max(1, min(len(times) - 1, next((k for k, tk in enumerate(times) if tk > t), len(times) - 1)))
+        t0, t1, v0, v1 = times[i - 1], times[i], speeds[i - 1], speeds[i]
+        a = (v1 - v0) / (t1 - t0)
+        return max(0.0, v0 + a * (t - t0)), a
+
+    def profile(k):
+        t = start_s + k * STEP_US / 1e6
+        v, a = speed_and_accel(t)
+        gear = gear_for_speed(v)
+        wheel = v / WHEEL_RADIUS_M
+        rpm = min(5000.0, max(800.0, wheel * DIFFERENTIAL_RATIO * GEAR_RATIOS[gear - 1] * 30 / math.pi))
+        torque = wheel_torque_Nm(v, a)
+        return {
+            "PLANT_WHEEL": {"RearWheelSpeed": wheel, "VehicleSpeed": v},
+            "PLANT_DEMAND": {"WheelTorqueDemand": torque, "VehicleAccelDemand": a},
+            "PLANT_ENGINE": {"EngineGear": gear, "EngineSpeed": rpm,
+                             "EngineTorque": max(0.0, min(400.0, 2 * torque / 8.0)),
+                             "FuelRate": 1.0},
+            "PLANT_CVT": {"MotorSwashRatio": 0.0, "PumpSwashRatio": 0.0, "CvtPressure": 206.8},
+        }
+
+    records = []
+    start_us = int(round(start_s * 1e6))
+    for message in synth.steps(db, n_steps, profile, start_time_s=start_s):
+        name = db.get_message_by_frame_id(message.arbitration_id).name
+        t_us = int(round(message.timestamp * 1e6))
+        k = (t_us - start_us) // STEP_US
+        t_step_s = start_s + k * STEP_US / 1e6
+        if name in ("ECU_COMMAND", "ECU_STATUS"):
+            if name == "ECU_STATUS":  # the plant's frames of this step are in: step the ECU
+                records.append(("step", start_us + k * STEP_US + 2500))
+            continue
+        if name == "PLANT_WHEEL" and wheel_dropout_s and wheel_dropout_s[0] <= t_step_s < wheel_dropout_s[1]:
+            continue
+        data = bytearray(message.data)
+        if name == "PLANT_DEMAND" and corrupt_at_s is not None and abs(t_step_s - corrupt_at_s) < 5e-3:
+            data[0] ^= 0xFF
+        records.append(("frame", t_us, message.arbitration_id, bytes(data)))
+    return records
+
+
 def write_vector(out, records, comment=""):
     """Writes the header and the records: (t_us, v, a, alpha) as `eval`, (t_us, v, a) as
-    `optimise`."""
+    `optimise`, ("frame", t_us, id, data) and ("step", t_us) as they are."""
     out.write("hhv-vector 1\n")
     if comment:
         out.write(f"# {comment}\n")
     out.write("# t_us eval v_m_s a_m_s2 alpha_m | t_us optimise v_m_s a_m_s2  (float32 hex)\n")
     for record in records:
-        if len(record) == 4:
+        if record[0] == "step":
+            out.write(f"{record[1]} step\n")
+        elif record[0] == "frame":
+            _, t_us, frame_id, data = record
+            out.write(f"{t_us} frame {frame_id:03X}#{bytes(data).hex().upper()}\n")
+        elif len(record) == 4:
             t_us, v, a, alpha = record
             out.write(f"{t_us} eval {hexf(v)} {hexf(a)} {hexf(alpha)}\n")
         else:
@@ -113,6 +203,8 @@ def main(argv=None):
                         help="comma-separated motor displacement ratios per sample")
     parser.add_argument("--optimise", action="store_true",
                         help="write `optimise` records (one per cycle point) instead of `eval`")
+    parser.add_argument("--controller", metavar="START_S,SECONDS",
+                        help="write controller frames and steps for this window of the cycle")
     parser.add_argument("--no-hard-points", action="store_true", help="omit the hard points")
     parser.add_argument("-o", "--output", default="-", help="output file (default stdout)")
     args = parser.parse_args(argv)
@@ -126,15 +218,26 @@ def main(argv=None):
     if args.cycle:
         try:
             samples = read_epa_cycle(args.cycle)
-            records = (cycle_points(samples, args.every) if args.optimise
-                       else cycle_records(samples, args.every, alphas))
+            if args.controller:
+                start_s, seconds = (float(x) for x in args.controller.split(","))
+                records = controller_records(samples, start_s, seconds)
+                args.no_hard_points = True
+            elif args.optimise:
+                records = cycle_points(samples, args.every)
+            else:
+                records = cycle_records(samples, args.every, alphas)
         except (OSError, ValueError) as error:
             print(f"make_vector: {error}; give an EPA schedule file", file=sys.stderr)
             return 2
     if not args.no_hard_points:
         start = records[-1][0] + 1000000 if records else 0
         records += hard_point_records(start)
-    comment = f"cycle {args.cycle}, every {args.every} s, alphas {alphas}" if args.cycle else ""
+    if args.controller:
+        comment = f"controller run: cycle {args.cycle}, window {args.controller} s"
+    elif args.cycle:
+        comment = f"cycle {args.cycle}, every {args.every} s, alphas {alphas}"
+    else:
+        comment = "hard points"
     if args.output == "-":
         write_vector(sys.stdout, records, comment)
     else:

@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <cstring>
 
+#include "controller_workload.hpp"
 #include "line_reader.hpp"
 #include "line_writer.hpp"
 #include "model_workload.hpp"
@@ -32,11 +33,12 @@ using hhv::mcu::Record;
 using hhv::mcu::RecordKind;
 namespace platform = hhv::mcu::platform;
 
-/// The workloads: `eval` records run the model, `optimise` records the optimiser. Adding the
-/// controller workload means one more member in Runner and its `frame`/`step` cases in
-/// run_record (see docs/mcu.md, "Adding the controller").
+/// The workloads: `eval` records run the model, `optimise` records the optimiser, `frame` and
+/// `step` records the controller. A new workload is one header with evaluate()/print(), one
+/// member in Runner and one case in run_record (docs/mcu.md, "Adding a workload").
 using EvalWorkload = hhv::mcu::ModelWorkload<Real>;
 using OptimiseWorkload = hhv::mcu::OptimiserWorkload<Real>;
+using ControlWorkload = hhv::mcu::ControllerWorkload<Real>;
 
 constexpr const char* kProgram = "hhv_vector_runner";
 
@@ -54,6 +56,7 @@ struct Runner {
   LineWriter out;
   EvalWorkload eval;
   OptimiseWorkload optimise;
+  ControlWorkload controller;
   Counters counters;
   bool report_cycles = false;
   bool have_counter = false;
@@ -79,7 +82,7 @@ std::uint64_t elapsed(std::uint64_t start, std::uint64_t end) {
 
 /// Runs `workload` on `record`, timing only its evaluate(), and prints one line.
 template <typename Workload>
-void run_timed(const Workload& workload, const Record<Real>& record) {
+void run_timed(Workload& workload, const Record<Real>& record) {
   Runner& r = g_runner;
   const std::uint64_t start = r.have_counter ? platform::read_cycle_counter() : 0U;
   const auto result = workload.evaluate(record);
@@ -102,14 +105,17 @@ int run_record(const Record<Real>& record, const char* path, unsigned long line)
       ++r.counters.optimise_records;
       return 0;
     case RecordKind::frame:
-      // Until the controller workload exists the runner echoes what it would hand over.
-      r.out.integer(record.t_us).text(" rx ").frame(record.frame);
-      r.out.flush_out();
+      r.controller.on_frame(record, r.out);
       ++r.counters.frame_records;
       return 0;
     case RecordKind::step:
-      return fail(path, line, "'step' records need the controller workload",
-                  "this runner has none yet (hhv/control/controller.hpp); remove the step lines");
+      if (r.controller.status() == hhv::control::ControllerStatus::bad_calibration) {
+        return fail(path, line, "the controller refused its default calibration",
+                    "see hhv::control::invalid_calibration_field");
+      }
+      run_timed(r.controller, record);
+      ++r.counters.step_records;
+      return 0;
   }
   return 0;
 }
@@ -136,7 +142,7 @@ int main(int argc, char** argv) {
   }
 
   r.out.text("# ").text(kProgram).text(" real=").text(HHV_STRINGIFY(HHV_RUNNER_REAL))
-      .text(" workloads=model-eval,optimise");
+      .text(" workloads=model-eval,optimise,controller");
   if (r.report_cycles) r.out.text(" cycles=").text(platform::cycle_counter_unit());
   r.out.flush_out();
 
@@ -181,6 +187,7 @@ int main(int argc, char** argv) {
       .text(" optimise=").integer(r.counters.optimise_records)
       .text(" frame=").integer(r.counters.frame_records)
       .text(" step=").integer(r.counters.step_records)
+      .text(" dropped_tx=").integer(r.controller.dropped_frames())
       .text(" truncated_lines=").integer(r.out.truncated());
   r.out.flush_out();
   if (r.out.lost() != 0U) {

@@ -25,6 +25,7 @@ IMAGE = M4F_BUILD / "bin" / "hhv_vector_runner.elf"
 HOST_FLOAT = BIN / "hhv_vector_runner"
 HOST_DOUBLE = BIN / "hhv_vector_runner_double"
 NYCC = SHARED / "cycles" / "nycccol.txt"
+HWFET = SHARED / "cycles" / "hwycol.txt"
 QEMU = "qemu-system-arm"
 QEMU_TIMEOUT_S = 120
 
@@ -111,7 +112,7 @@ def parse_output(text):
     for line in lines[1:-1]:
         fields = line.split()
         record = {"t_us": int(fields[0]), "kind": fields[1]}
-        if fields[1] == "rx":
+        if fields[1] in ("rx", "tx"):
             record["frame"] = fields[2]
         for item in fields[2:]:
             if "=" not in item:
@@ -119,8 +120,10 @@ def parse_output(text):
             key, value = item.split("=", 1)
             if key == "g":
                 record[key] = [float.fromhex(x) for x in value.split(",")]
-            elif key in ("complex", "cycles", "evaluations"):
+            elif key in ("complex", "cycles", "evaluations", "valid"):
                 record[key] = int(value)
+            elif key in ("state", "reason", "result"):
+                record[key] = value
             else:
                 record[key] = float.fromhex(value)
         records.append(record)
@@ -214,6 +217,58 @@ def test_nycc_optimiser_on_mcu_matches_host(tmp_path):
         assert 0.0 <= r["motor_displacement_ratio"] <= 1.0
 
 
+def compare_controller_runs(reference, other, what):
+    """Controller runs agree: same rx results, same states and reasons at every step, command
+    within 1e-3, and identical tx frames wherever the step's outputs are bit-identical."""
+    assert [(r["t_us"], r["kind"]) for r in reference] == [(o["t_us"], o["kind"]) for o in other]
+    problems = []
+    pending_tx = []
+    for r, o in zip(reference, other):
+        if r["kind"] == "rx" and (r["frame"], r["result"]) != (o["frame"], o["result"]):
+            problems.append(f"t={r['t_us']}: rx {r['result']} vs {o['result']}")
+        elif r["kind"] == "tx":
+            pending_tx.append((r["frame"], o["frame"]))
+        elif r["kind"] == "step":
+            if (r["state"], r["reason"], r["valid"]) != (o["state"], o["reason"], o["valid"]):
+                problems.append(f"t={r['t_us']}: {r['state']}/{r['reason']} vs "
+                                f"{o['state']}/{o['reason']}")
+            if abs(r["command"] - o["command"]) > 1e-3:
+                problems.append(f"t={r['t_us']}: command {r['command']} vs {o['command']}")
+            same_outputs = all(r[k] == o[k] for k in ("command", "predicted_overall_efficiency"))
+            if same_outputs and any(a != b for a, b in pending_tx):
+                problems.append(f"t={r['t_us']}: same outputs but tx {pending_tx}")
+            pending_tx = []
+    assert not problems, f"{what}: {len(problems)} disagreements, first: " + "; ".join(problems[:5])
+
+
+def test_controller_on_mcu_matches_host_over_a_recorded_run(tmp_path):
+    """Lockstep frames of 60 s of the HWFET (cantools + E2E, hhv_trace.synth) with a 200 ms
+    PLANT_WHEEL dropout and one corrupted CRC, through the controller on the MCU and the host."""
+    need_image()
+    need_host()
+    if not HWFET.exists():
+        pytest.skip(f"{HWFET} is absent: the controller run needs ../shared/cycles/hwycol.txt")
+    pytest.importorskip("hhv_trace.synth", reason="hhv_trace is installed by tools/setup.sh")
+    records = make_vector.controller_records(make_vector.read_epa_cycle(HWFET), 0.0, 60.0,
+                                             wheel_dropout_s=(30.0, 30.2), corrupt_at_s=40.0)
+    write(tmp_path / "run.txt", records)
+    mcu = run_mcu(tmp_path, "run.txt")
+    assert mcu.returncode == 0, mcu.stderr
+    runs = {name: parse_output(run_host(runner, tmp_path / "run.txt").stdout)
+            for name, runner in (("float", HOST_FLOAT), ("double", HOST_DOUBLE))}
+    on_mcu = parse_output(mcu.stdout)
+    compare_controller_runs(runs["float"], on_mcu, "MCU vs host float")
+    compare_controller_runs(runs["double"], runs["float"], "host float vs host double")
+    steps = [r for r in on_mcu if r["kind"] == "step"]
+    assert len(steps) == 6000
+    states = {r["state"] for r in steps}
+    assert {"STANDBY", "ACTIVE", "DEGRADED"} <= states, states  # the run reaches every state
+    results = {r["result"] for r in on_mcu if r["kind"] == "rx"}
+    assert {"accepted", "crc_mismatch"} <= results, results
+    assert sum(r["kind"] == "tx" for r in on_mcu) == 2 * len(steps)  # COMMAND + STATUS a step
+    assert "dropped_tx=0" in mcu.stdout.splitlines()[-1]
+
+
 def test_hard_points_on_mcu_match_host(tmp_path):
     records = make_vector.hard_point_records(0)
     on_mcu = check_mcu_against_host(tmp_path, records)
@@ -227,17 +282,23 @@ def test_frame_records_are_read_alike_on_mcu_and_host(tmp_path):
     need_image()
     need_host()
     (tmp_path / "frames.txt").write_text(
-        "hhv-vector 1\n10 frame 123#DEADBEEF\n20 frame 7ff#\n30 frame 1#0102030405060708\n")
+        "hhv-vector 1\n10 frame 123#DEADBEEF\n20 frame 7ff#\n30 frame 1#0102030405060708\n"
+        "40 frame 100#0000000000000000\n50 frame 100#00\n")
     mcu = run_mcu(tmp_path, "frames.txt")
     host = run_host(HOST_FLOAT, tmp_path / "frames.txt")
     assert mcu.returncode == 0 and host.returncode == 0
     assert mcu.stdout == host.stdout
-    assert [r["frame"] for r in parse_output(mcu.stdout)] == [
-        "123#DEADBEEF", "7FF#", "001#0102030405060708"]
+    rx = parse_output(mcu.stdout)
+    assert [r["frame"] for r in rx] == [
+        "123#DEADBEEF", "7FF#", "001#0102030405060708", "100#0000000000000000", "100#00"]
+    # Not in the DBC; PLANT_WHEEL with a bad CRC; PLANT_WHEEL with DLC 1.
+    assert [r["result"] for r in rx] == [
+        "unknown_id", "unknown_id", "unknown_id", "crc_mismatch", "wrong_dlc"]
 
 
 BAD_LINES = [
     ("10 eval 1 2\n", 2, "three numbers"),
+    ("10 step 5\n", 2, "unexpected text"),
     ("10 eval 1 2 x\n", 2, "three numbers"),
     ("ten eval 1 2 3\n", 2, "time stamp"),
     ("10 jump 1 2 3\n", 2, "'eval', 'optimise', 'frame' or 'step'"),
@@ -246,7 +307,6 @@ BAD_LINES = [
     ("10 frame 123#ABC\n", 2, "ID#DATA"),
     ("10 eval 1 2 3 4\n", 2, "unexpected text"),
     ("20 eval 1 2 3\n10 eval 1 2 3\n", 3, "backwards"),
-    ("10 step\n", 2, "controller"),
     ("x" * 300 + "\n", 2, "longer than 255"),
 ]
 
