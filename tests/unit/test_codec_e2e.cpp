@@ -345,6 +345,50 @@ TEST(Codec, E2eCheckOnEncodedFramesFollowsTheAliveCounter) {
   EXPECT_EQ(e2e::counter_of(f), 0);
 }
 
+TEST(Codec, EveryDecodableFrameReencodesToTheSameBytes) {
+  // Random payloads (unused bits zero, CRC made valid): whatever decode accepts, encode must
+  // give back bit for bit; whatever it refuses must be a range fault, never a crash.
+  std::mt19937_64 rng(42);
+  for (const auto& info : hhv::can::kMessages) {
+    hhv::can::visit_message_type<double>(info.id, [&](auto msg) {
+      std::uint64_t used = 0xFF;  // the CRC byte
+      hhv::can::for_each_signal(msg, [&](const hhv::can::SignalInfo& s, const auto&) {
+        for (unsigned b = s.start_bit; b < s.start_bit + s.length; ++b) used |= 1ULL << b;
+      });
+      int accepted = 0;
+      for (int trial = 0; trial < 3000; ++trial) {
+        Frame f{};
+        f.id = info.id;
+        f.dlc = 8;
+        const std::uint64_t bits = rng() & used;
+        for (unsigned i = 0; i < 8; ++i) f.data[i] = static_cast<std::uint8_t>(bits >> (8 * i));
+        if (trial % 2 == 0) {  // every other trial: each signal's raw value drawn in range
+          hhv::can::for_each_signal(msg, [&](const hhv::can::SignalInfo& s, const auto&) {
+            const double lo = std::ceil((s.minimum - s.offset) / s.factor - 1e-9);
+            const double hi = std::floor((s.maximum - s.offset) / s.factor + 1e-9);
+            std::uniform_int_distribution<std::int64_t> raw(static_cast<std::int64_t>(lo),
+                                                            static_cast<std::int64_t>(hi));
+            const auto value = static_cast<std::uint64_t>(raw(rng));
+            hhv::can::put_bits_le(f.data, s.start_bit, s.length, value);
+          });
+        }
+        ASSERT_EQ(e2e::protect(f, info.e2e_data_id, e2e::counter_of(f)), E2eStatus::ok);
+        decltype(msg) decoded{};
+        const Status status = hhv::can::decode(f, decoded);
+        if (status != Status::ok) {
+          ASSERT_EQ(status, Status::out_of_range) << info.name;
+          continue;
+        }
+        ++accepted;
+        Frame again{};
+        ASSERT_EQ(hhv::can::encode(decoded, again), Status::ok) << info.name;
+        ASSERT_EQ(0, std::memcmp(f.data, again.data, 8)) << info.name << " trial " << trial;
+      }
+      EXPECT_GT(accepted, 0) << info.name << ": no random frame was in range";
+    });
+  }
+}
+
 TEST(Codec, LooksMessagesUpByIdAndName) {
   const auto* wheel = hhv::can::message_by_id(0x100);
   ASSERT_NE(wheel, nullptr);
