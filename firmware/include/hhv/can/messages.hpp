@@ -509,9 +509,9 @@ struct EcuCommand {
   /// 1 when CmdMotorDisplacement is a valid command; 0 asks the plant to hold its safe default
   /// (mechanical path only). CmdValid: [0, 1].
   bool cmd_valid = false;
-  /// Commanded nondimensionalized motor swashplate angle (thesis alpha_hat_m = alpha_m /
-  /// alpha_m_max); negative values are reserved for the accumulator. CmdMotorDisplacement: [-1.0,
-  /// 1.0], LSB 0.0001.
+  /// Commanded nondimensionalized motor swashplate angle alpha_hat_m = alpha_m / alpha_m_max
+  /// (thesis Eq. 2.31), the control input; negative values are reserved for the accumulator.
+  /// CmdMotorDisplacement: [-1.0, 1.0], LSB 0.0001.
   Real cmd_motor_displacement = Real(0);
   /// Low 16 bits of the PLANT_SYNC SyncStep this command answers. CmdStepEcho: [0, 65535].
   std::uint16_t cmd_step_echo = 0;
@@ -1034,11 +1034,12 @@ struct PlantCvt {
   static constexpr Node kSender = Node::plant;                    ///< transmitter
   static constexpr const char* kName = "PLANT_CVT";          ///< DBC name
 
-  /// Measured nondimensionalized motor swashplate angle alpha_hat_m. MotorSwashRatio: [-1.0, 1.0],
-  /// LSB 0.0001.
+  /// Measured nondimensionalized motor swashplate angle alpha_hat_m (thesis Eq. 2.31).
+  /// MotorSwashRatio: [-1.0, 1.0], LSB 0.0001.
   Real motor_swash_ratio = Real(0);
-  /// Measured nondimensionalized pump swashplate angle alpha_hat_p (thesis Eq. 2.28 control input).
-  /// PumpSwashRatio: [-1.0, 1.0], LSB 0.0001.
+  /// Measured nondimensionalized pump swashplate angle alpha_hat_p = alpha_p / alpha_p_max (thesis
+  /// Eq. 2.29; set to hold the working pressure, Eq. 2.30). PumpSwashRatio: [-1.0, 1.0], LSB
+  /// 0.0001.
   Real pump_swash_ratio = Real(0);
   /// CVT working pressure P (thesis Table 3-6: 3000 psi = 206.8 bar). CvtPressure: [0.0, 500.0]
   /// bar, LSB 0.1.
@@ -1241,11 +1242,12 @@ struct EcuStatus {
   bool flt_cvt_range = false;
   /// Why the hybrid path is not used this step (NONE while it is). InactiveReason: [0, 6].
   InactiveReason inactive_reason = InactiveReason::none;
-  /// Overall vehicle efficiency predicted for the commanded operating point (thesis Eq. 2.60).
-  /// PredEffOverall: [0.0, 100.0] %, LSB 0.2.
+  /// Overall vehicle efficiency predicted for the commanded operating point: engine efficiency
+  /// (thesis Eq. 2.57) times drivetrain efficiency (Eq. 2.59). PredEffOverall: [0.0, 100.0] %, LSB
+  /// 0.2.
   Real pred_eff_overall_pct = Real(0);
-  /// Efficiency predicted for the conventional vehicle at the same demand. PredEffConventional:
-  /// [0.0, 100.0] %, LSB 0.2.
+  /// Efficiency predicted for the conventional vehicle (mechanical transmission only, no CVT) at
+  /// the same wheel demand. PredEffConventional: [0.0, 100.0] %, LSB 0.2.
   Real pred_eff_conventional_pct = Real(0);
   /// E2E alive counter of ECU_STATUS: +1 per transmission, 15 wraps to 0. StatAliveCounter: [0,
   /// 15].
