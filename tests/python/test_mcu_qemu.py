@@ -358,9 +358,9 @@ def test_lost_output_is_never_silent(tmp_path):
     need_image()
     records = make_vector.hard_point_records(0) * 200  # ~300 kB of output, > a 64 kB pipe
     write(tmp_path / "big.txt", sorted(records))
-    with subprocess.Popen(qemu_command("big.txt", stdio_chardev=True), cwd=tmp_path,
-                          stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
-                          stderr=open(tmp_path / "err.txt", "w")) as qemu:
+    with open(tmp_path / "err.txt", "w") as err, subprocess.Popen(
+            qemu_command("big.txt", stdio_chardev=True), cwd=tmp_path, stdin=subprocess.DEVNULL,
+            stdout=subprocess.PIPE, stderr=err) as qemu:
         try:
             status = qemu.wait(timeout=QEMU_TIMEOUT_S)  # the pipe is not read meanwhile
         except subprocess.TimeoutExpired:
