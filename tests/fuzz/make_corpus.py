@@ -1,0 +1,86 @@
+#!/usr/bin/env python3
+# Writes the small seed corpus of the libFuzzer targets into tests/fuzz/corpus/<target>/ (committed):
+# lockstep frame scripts for the controller, encoded frames for the codec, cycle files for the parser.
+import pathlib
+import struct
+import sys
+
+import cantools
+
+root = pathlib.Path(__file__).resolve().parents[2]
+out = root / "tests" / "fuzz" / "corpus"
+db = cantools.database.load_file(str(root / "can_dbc" / "hhv.dbc"))
+ORDER = ["PLANT_SYNC", "ECU_COMMAND", "PLANT_WHEEL", "PLANT_DEMAND", "PLANT_ENGINE", "PLANT_CVT",
+         "ECU_STATUS"]  # the selector values 0..6 of fuzz_controller_intake.cpp (kMessages order)
+
+
+def payload(name, **values):
+    msg = db.get_message_by_name(name)
+    full = {s.name: 0 for s in msg.signals}
+    full.update(values)
+    return msg.encode(full, scaling=True, strict=True)  # CRC/counter fixed by the script flags
+
+
+def frame_record(name, data, dlc=8, flags=0b110):
+    # op (even: frame; bit 1 counter, bit 2 CRC), selector, dlc, 8 bytes
+    return bytes([flags, ORDER.index(name), dlc]) + bytes(data)
+
+
+def step_record(dt_us):
+    return bytes([0b001]) + struct.pack("<H", dt_us)
+
+
+def lockstep(steps, speed=10.0, torque=275.6, gear=3, fault_at=None):
+    script = b""
+    for k in range(steps):
+        script += frame_record("PLANT_WHEEL", payload("PLANT_WHEEL", RearWheelSpeed=speed / 0.305,
+                                                      VehicleSpeed=speed))
+        script += frame_record("PLANT_DEMAND", payload("PLANT_DEMAND", WheelTorqueDemand=torque,
+                                                       VehicleAccelDemand=1.0))
+        script += frame_record("PLANT_ENGINE", payload("PLANT_ENGINE", EngineGear=gear,
+                                                       EngineSpeed=2000, EngineTorque=120,
+                                                       FuelRate=2.0))
+        cvt = payload("PLANT_CVT", MotorSwashRatio=0.0, PumpSwashRatio=0.0, CvtPressure=206.8)
+        script += frame_record("PLANT_CVT", cvt, flags=0 if k == fault_at else 0b110)
+        script += frame_record("PLANT_SYNC", payload("PLANT_SYNC", SyncPhase=2, SyncStep=k,
+                                                     SyncSimTime=(10 * k) & 0xFFFF))
+        script += step_record(10000)
+    return script
+
+
+def main():
+    ctl = out / "controller_intake"
+    codec = out / "codec"
+    cyc = out / "cycle_parser"
+    for d in (ctl, codec, cyc):
+        d.mkdir(parents=True, exist_ok=True)
+    (ctl / "lockstep_40_steps").write_bytes(lockstep(40))
+    (ctl / "lockstep_cvt_crc_fault").write_bytes(lockstep(30, fault_at=12))
+    (ctl / "lockstep_slow_neutral").write_bytes(lockstep(20, speed=0.1, torque=-50, gear=0))
+    (ctl / "timeout_gap").write_bytes(lockstep(15) + bytes([0b101]) + struct.pack("<H", 500) +
+                                      lockstep(15))
+    samples = {
+        "PLANT_SYNC": payload("PLANT_SYNC", SyncPhase=2, SyncStep=123456, SyncSimTime=4321),
+        "ECU_COMMAND": payload("ECU_COMMAND", CmdValid=1, CmdMotorDisplacement=0.5731,
+                               CmdStepEcho=77),
+        "PLANT_WHEEL": payload("PLANT_WHEEL", RearWheelSpeed=-3.21, VehicleSpeed=12.5),
+        "PLANT_DEMAND": payload("PLANT_DEMAND", WheelTorqueDemand=-1234.5, VehicleAccelDemand=2.5),
+        "PLANT_ENGINE": payload("PLANT_ENGINE", EngineGear=4, EngineSpeed=2500.25,
+                                EngineTorque=-15.5, FuelRate=3.25),
+        "PLANT_CVT": payload("PLANT_CVT", MotorSwashRatio=-0.25, PumpSwashRatio=0.9999,
+                             CvtPressure=499.9),
+        "ECU_STATUS": payload("ECU_STATUS", EcuState=3, FltSyncTimeout=1, FltCvtRange=1,
+                              InactiveReason=6, PredEffOverall=31.5, PredEffConventional=22.0),
+    }
+    for name, data in samples.items():
+        (codec / name.lower()).write_bytes(bytes([8]) + data)
+    (cyc / "nyc_head.txt").write_bytes(b"NYCCCOL.TXT\tNew York City Cycle\n"
+                                       b"Test Time, secs Target Speed, mph\n"
+                                       b"0\t0\n1\t0\n2\t3.5\n3\t7.25\n4\t6\n")
+    (cyc / "crlf_blank.txt").write_bytes(b"\"title\"\r\n\"t\",\"v\"\r\n0 0\r\n\r\n1.5 2e1\r\n")
+    (cyc / "errors.txt").write_bytes(b"h\nh\n0\t0\n0\t1\n-1\tnan\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
