@@ -60,8 +60,10 @@ struct ControllerCalibration {
   Real engage_gain = Real(0.002);
   Real release_gain = Real(0.0005);
   /// While engaged, the target α̂m follows the optimum only when it moves by more than this
-  /// (no chatter from a flat objective). Default 0.01. Need 0 ≤ target_deadband < 1.
-  Real target_deadband = Real(0.01);
+  /// (against chatter from a flat objective). Default 0 (off): the optimum moves smoothly
+  /// inside (0, 1) and a deadband makes the command path-dependent, so that the float ECU and
+  /// the double host could differ by up to the deadband. Need 0 ≤ target_deadband < 1.
+  Real target_deadband = Real(0);
   /// Activation: the CVT may engage only while the wheel speed exceeds this (rad/s). Default
   /// 0.5 rad/s (0.15 m/s at r = 0.305 m). Must be ≥ 0.
   Real min_wheel_speed_rad_s = Real(0.5);
