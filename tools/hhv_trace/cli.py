@@ -99,6 +99,8 @@ def _run(args) -> int:
         trace = _load(args)
         try:
             rows = decode_to(trace, args.output, args.long)
+        except BrokenPipeError:
+            raise
         except OSError as exc:
             raise TraceError(f"{args.output}: cannot write the CSV ({exc.strerror}); check the folder")
         if args.output != "-":
@@ -128,7 +130,10 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("hhv-trace: interrupted", file=sys.stderr)
         return 130
-    except BrokenPipeError:
+    except BrokenPipeError:  # e.g. `hhv-trace decode LOG | head`: the reader has all it wants
+        import os
+
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
     except MemoryError:
         print(f"hhv-trace: error: out of memory reading {getattr(args, 'log', '')}; "

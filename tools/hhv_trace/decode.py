@@ -21,10 +21,11 @@ from hhv_trace.trace import Trace
 
 def _rows(trace: Trace):
     """(time, log ts, message name, sample index) for every accepted sample, in arrival order."""
-    streams = []
-    for name, mt in trace.messages.items():
-        if mt.samples:
-            streams.append(((mt.sample_log_s[i], float(mt.t[i]), name, i) for i in range(mt.samples)))
+    def stream(name, mt):
+        for i in range(mt.samples):
+            yield mt.sample_log_s[i], float(mt.t[i]), name, i
+
+    streams = [stream(name, mt) for name, mt in trace.messages.items() if mt.samples]
     # log order; the time base does not reorder frames
     return heapq.merge(*streams, key=lambda r: r[0])
 
