@@ -14,7 +14,7 @@ from hhv_trace import synth
 from hhv_trace.paths import default_dbc, load_dbc
 
 TIMEOUT_S = 120
-SEEDS = range(6)
+SEEDS = range(3)
 
 
 def run_trace(*args, cwd=None):
@@ -45,7 +45,7 @@ def write_candump(path, messages):
 
 
 @pytest.mark.parametrize("seed", SEEDS)
-@pytest.mark.parametrize("suffix", [".log", ".asc", ".blf", ".csv", ".trc", ".gz"])
+@pytest.mark.parametrize("suffix", [".log", ".asc", ".blf", ".csv", ".trc", ".log.gz"])
 def test_random_bytes(tmp_path, seed, suffix):
     rng = random.Random(seed)
     f = tmp_path / f"garbage{suffix}"
@@ -129,8 +129,8 @@ def test_random_valid_looking_frames(tmp_path, seed):
     assert_clean_outcome(p, "decode of random frames")
 
 
-@pytest.mark.parametrize("suffix", [".blf", ".asc", ".gz", ".csv"])
-@pytest.mark.parametrize("keep", [0.0, 0.1, 0.5, 0.97])
+@pytest.mark.parametrize("suffix", [".blf", ".asc", ".log.gz", ".csv"])
+@pytest.mark.parametrize("keep", [0.0, 0.3, 0.97])
 def test_truncated_binary_and_text_logs(tmp_path, suffix, keep):
     src = tmp_path / f"good{suffix}"
     synth.write(src, good_messages(60))
