@@ -22,18 +22,28 @@ namespace {
   throw CycleError(s.str());
 }
 
+// A field as an error message may quote it: at most 40 characters, non-printable bytes as '?'
+// (binary garbage must not reach the terminal).
+std::string quotable(const std::string& field) {
+  std::string q = field.substr(0, 40);
+  for (char& ch : q) {
+    if (!std::isprint(static_cast<unsigned char>(ch))) ch = '?';
+  }
+  return field.size() > 40 ? q + "..." : q;
+}
+
 // Parses one numeric field strictly; returns false on junk, NaN or infinity.
 bool parse_number(const std::string& field, double& out, std::string& why) {
   const char* begin = field.c_str();
   char* end = nullptr;
   errno = 0;
   const double v = std::strtod(begin, &end);
-  if (end == begin || *end != '\0') {
-    why = "not a number: '" + field + "'";
+  if (end == begin || end != begin + field.size()) {  // also an embedded NUL byte
+    why = "not a number: '" + quotable(field) + "'";
     return false;
   }
   if (errno == ERANGE || std::isinf(v)) {
-    why = "number out of range: '" + field + "'";
+    why = "number out of range: '" + quotable(field) + "'";
     return false;
   }
   if (std::isnan(v)) {
@@ -90,6 +100,10 @@ Cycle load_epa_cycle(const std::string& path, double mph_to_m_s) {
   namespace fs = std::filesystem;
   std::error_code ec;
   if (fs::is_directory(path, ec)) fail(path, 0, "is a directory, not a cycle file");
+  // A FIFO would block open() and a device (/dev/zero) would never end: regular files only.
+  if (fs::exists(path, ec) && !fs::is_regular_file(path, ec)) {
+    fail(path, 0, "is not a regular file (a FIFO, socket or device); give a cycle file");
+  }
   std::ifstream in(path);
   if (!in) fail(path, 0, "cannot open the cycle file (does it exist and is it readable?)");
   Cycle c;
@@ -110,7 +124,7 @@ Cycle load_epa_cycle(const std::string& path, double mph_to_m_s) {
     std::string ft, fv, extra;
     fields >> ft >> fv;
     if (fv.empty()) fail(path, n, "missing speed column (expected 'seconds<TAB>mph')");
-    if (fields >> extra) fail(path, n, "unexpected third column '" + extra + "'");
+    if (fields >> extra) fail(path, n, "unexpected third column '" + quotable(extra) + "'");
     double t = 0, v = 0;
     std::string why;
     if (!parse_number(ft, t, why)) fail(path, n, "time: " + why);
