@@ -5,13 +5,15 @@
 # Contract with tools/vcan-vm (the host side):
 #   /hhv/modules.order   module files (under /hhv/modules/) in dependency order, one a line
 #   /hhv/run-dir         absolute host path of the run directory (appended per run as a 2nd cpio)
+#   /hhv/9p-cache        9p cache mode of the command's root: loose (default) or none
+#   vcanrun (9p tag)     the run directory itself, mounted uncached at /share
 #   <run-dir>/run.sh     sh script that sets the environment, cd's and execs the command
 #   <run-dir>/stdout, <run-dir>/stderr   written by the command, streamed live by the host
 #   <run-dir>/ready      guest uptime (s) when the command starts (boot-to-command time)
 #   <run-dir>/status     the command's exit status (0..255), written when it ends
 # Errors before the share is mounted are printed on the console as "vcan-vm-init: error: ...".
 
-/bin/busybox mkdir -p /bin /proc /sys /dev /host
+/bin/busybox mkdir -p /bin /proc /sys /dev /host /share
 /bin/busybox --install -s /bin
 export PATH=/bin
 
@@ -42,11 +44,18 @@ for ifc in vcan0 vcan1; do
 done
 hostname vcan-vm
 
-mount -t 9p -o trans=virtio,version=9p2000.L,msize=512000,access=any hostroot /host \
-  || die "cannot mount the host root over 9p (mount_tag hostroot)"
+# /host is the command's root: the host's / over 9p, cached (cache=loose: ~3x faster file
+# access under TCG) unless the caller asked for coherence. /share is the run dir, uncached, for
+# the live output files and the status (a second virtio-9p device, mount_tag vcanrun).
+cache=$(cat /hhv/9p-cache 2>/dev/null) || cache=loose
+case "$cache" in loose|none) ;; *) die "bad /hhv/9p-cache '$cache' (loose or none)" ;; esac
+mount -t 9p -o trans=virtio,version=9p2000.L,msize=512000,access=any,cache=none vcanrun /share \
+  || die "cannot mount the run dir over 9p (mount_tag vcanrun)"
+share=/share
 run_dir=$(cat /hhv/run-dir) || die "no /hhv/run-dir in the initramfs"
-share="/host$run_dir"
-[ -f "$share/run.sh" ] || die "no run.sh in $run_dir on the host share"
+mount -t 9p -o "trans=virtio,version=9p2000.L,msize=512000,access=any,cache=$cache" hostroot /host \
+  || die "cannot mount the host root over 9p (mount_tag hostroot, cache=$cache)"
+[ -f "/host$run_dir/run.sh" ] || die "no $run_dir/run.sh in the host root"
 
 # The command sees the host's files but the guest's kernel: its own proc, sys and dev.
 mount -t proc proc /host/proc || die "cannot mount proc in the host root"
@@ -58,7 +67,9 @@ mount -t tmpfs -o mode=1777 tmpfs /host/dev/shm
 
 cut -d' ' -f1 /proc/uptime > "$share/ready"
 say "running the command (uptime $(cat "$share/ready") s)"
-env -i chroot /host /bin/sh "$run_dir/run.sh" < /dev/null > "$share/stdout" 2> "$share/stderr"
+# In the background and then waited for, so that this shell reports no "Killed" into stderr.
+env -i /bin/chroot /host /bin/sh "$run_dir/run.sh" < /dev/null > "$share/stdout" 2> "$share/stderr" &
+wait $!
 rc=$?
 echo "$rc" > "$share/status.tmp" && mv "$share/status.tmp" "$share/status"
 say "command exited with status $rc"
