@@ -8,7 +8,9 @@
 int main(int argc, char** argv) {
   CLI::App app{"hhv — hardware-in-the-loop kit for a power-split hydraulic hybrid drivetrain"};
   app.require_subcommand(1);
-  std::vector<hhv::app::Command> commands{hhv::app::add_reference_command(app)};
+  std::vector<hhv::app::Command> commands{
+      hhv::app::add_reference_command(app), hhv::app::add_run_command(app),
+      hhv::app::add_plant_command(app), hhv::app::add_ecu_command(app)};
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

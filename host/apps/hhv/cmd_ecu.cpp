@@ -1,0 +1,83 @@
+// `hhv ecu`: the controller (the firmware library hosted on Linux) alone on a SocketCAN
+// interface — the other side of `hhv plant`. Stops at END_OF_CYCLE, a signal, or idle timeout.
+#include <cstdio>
+#include <iostream>
+#include <memory>
+#include <string>
+
+#include "apps/hhv/commands.hpp"
+#include "apps/hhv/loop_cli.hpp"
+#include "can/socketcan_bus.hpp"
+#include "sim/closed_loop.hpp"
+#include "sim/results.hpp"
+
+namespace hhv::app {
+namespace {
+
+struct EcuOptions {
+  std::string bus;
+  std::string controller = "optimal";
+  std::string mode = "lockstep";
+  std::string trace;
+  bool json = false;
+  double idle_timeout_s = 10.0;
+  double silent_after_s = -1.0;
+};
+
+}  // namespace
+
+Command add_ecu_command(CLI::App& app) {
+  auto opt = std::make_shared<EcuOptions>();
+  CLI::App* sub = app.add_subcommand(
+      "ecu", "HIL: the controller alone on a SocketCAN bus (answers `hhv plant`)");
+  sub->add_option("--bus", opt->bus, "SocketCAN interface, e.g. vcan0")->required();
+  sub->add_option("--controller", opt->controller, "optimal or thesis")
+      ->check(CLI::IsMember({"optimal", "thesis"}))
+      ->capture_default_str();
+  sub->add_option("--mode", opt->mode,
+                  "lockstep: step on each PLANT_SYNC; realtime: step on its own 10 ms clock")
+      ->check(CLI::IsMember({"lockstep", "realtime"}))
+      ->capture_default_str();
+  sub->add_option("--idle-timeout-s", opt->idle_timeout_s,
+                  "Stop when no frame arrived for this long")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  sub->add_option("--trace", opt->trace, "Write every frame sent and received to a candump log");
+  sub->add_flag("--json", opt->json, "Print the result as one JSON object");
+  // Test hook: stop answering from this simulation time on (a controller that goes silent).
+  sub->add_option("--silent-after-s", opt->silent_after_s)->group("");
+  return {sub, [opt]() {
+            if (opt->bus == "loopback") {
+              std::fprintf(stderr,
+                           "hhv: error: hhv ecu needs a SocketCAN interface (--bus vcan0); for "
+                           "plant and controller in one process use 'hhv run'\n");
+              return 2;
+            }
+            sim::EcuNodeOptions options;
+            options.mode = parse_mode(opt->mode);
+            options.algorithm = opt->controller == "thesis" ? control::Algorithm::thesis
+                                                            : control::Algorithm::optimal;
+            options.idle_timeout_s = opt->idle_timeout_s;
+            options.trace_path = opt->trace;
+            if (opt->silent_after_s >= 0.0) options.silent_after_s = opt->silent_after_s;
+            return report_failures([&]() {
+              can::SocketCanBus bus(opt->bus);
+              const sim::EcuNodeResult result = sim::run_ecu_node(options, bus);
+              if (opt->json) {
+                std::cout << sim::to_json(result).dump(2) << '\n';
+              } else {
+                std::cout << sim::to_text(result);
+              }
+              if (!result.saw_plant && result.idle_timeout) {
+                std::fprintf(stderr,
+                             "hhv ecu: no PLANT_SYNC on %s for %.1f s: is 'hhv plant --bus %s' "
+                             "running?\n",
+                             opt->bus.c_str(), opt->idle_timeout_s, opt->bus.c_str());
+                return 1;
+              }
+              return 0;
+            });
+          }};
+}
+
+}  // namespace hhv::app

@@ -1,0 +1,352 @@
+// The closed-loop runners. One loop serves every set-up: per control step the plant sends its
+// frames, the controller (if in this process) answers, the plant takes the answer and advances.
+#include "sim/closed_loop.hpp"
+
+#include <cmath>
+#include <memory>
+#include <vector>
+
+#include "can/candump_log.hpp"
+#include "can/loopback_bus.hpp"
+#include "can/socketcan_bus.hpp"
+#include "can/tracing_bus.hpp"
+#include "hhv/can/messages.hpp"
+#include "sim/progress.hpp"
+#include "sim/results.hpp"
+#include "sim/stop_signal.hpp"
+
+namespace hhv::sim {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using std::chrono::microseconds;
+
+double seconds_since(Clock::time_point start) {
+  return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+control::Algorithm algorithm_of(ControllerMode mode) {
+  return mode == ControllerMode::thesis ? control::Algorithm::thesis : control::Algorithm::optimal;
+}
+
+std::uint64_t period_us_of(double period_s) {
+  return static_cast<std::uint64_t>(std::llround(period_s * 1e6));
+}
+
+// Microseconds left until `deadline_us` on the monotonic clock (0 if passed).
+microseconds until(std::uint64_t deadline_us) {
+  const std::uint64_t now = can::monotonic_us();
+  return microseconds(deadline_us > now ? static_cast<std::int64_t>(deadline_us - now) : 0);
+}
+
+void add_counters(FrameStats& stats, const can::BusCounters& c) {
+  stats.sent += c.sent;
+  stats.received += c.received;
+  stats.dropped += c.dropped;
+  stats.error_frames += c.error_frames;
+}
+
+// The sides of one run and how frames reach them.
+struct LoopSetup {
+  can::Bus& plant_bus;
+  can::Bus* ecu_bus = nullptr;       // the in-process controller's endpoint, if any
+  bool synchronous = false;          // every frame sent has arrived when send() returns
+  std::uint64_t* sim_clock_us = nullptr;  // updated each step (stamps the loopback hub)
+  bool trace_sim_time = false;       // stamp traced sends with simulation time
+};
+
+// Takes one frame received by the plant.
+void plant_take(plant::Plant& plant, const can::ReceivedFrame& received) {
+  if (!received.error_frame) plant.on_frame(received.frame, plant.now_us());
+}
+
+LoopResult run_loop(const Cycle& cycle, const LoopOptions& options, LoopSetup setup) {
+  LoopResult result;
+  result.cycle = cycle.name;
+  result.bus = setup.plant_bus.interface_name();
+  result.mode = options.mode;
+  result.controller = options.controller;
+
+  plant::PlantCalibration calibration = options.plant;
+  calibration.expect_controller = options.controller != ControllerMode::off;
+  plant::Plant plant(calibration, cycle);
+  const double period_s = calibration.control_period_s;
+  const std::uint64_t period_us = period_us_of(period_s);
+
+  std::unique_ptr<can::CandumpLogWriter> log;
+  std::unique_ptr<can::TracingBus> traced;
+  can::Bus* plant_bus = &setup.plant_bus;
+  if (!options.trace_path.empty()) {
+    log = std::make_unique<can::CandumpLogWriter>(options.trace_path,
+                                                  setup.plant_bus.interface_name());
+    std::function<std::uint64_t()> clock = &realtime_us;
+    if (setup.trace_sim_time) clock = [&plant] { return plant.now_us(); };
+    traced = std::make_unique<can::TracingBus>(setup.plant_bus, *log, clock);
+    plant_bus = traced.get();
+  }
+  std::unique_ptr<StepCsvWriter> csv;
+  if (!options.csv_path.empty()) csv = std::make_unique<StepCsvWriter>(options.csv_path);
+
+  std::unique_ptr<EcuNode> ecu;
+  if (setup.ecu_bus != nullptr && options.controller != ControllerMode::off) {
+    ecu = std::make_unique<EcuNode>(ecu_calibration(algorithm_of(options.controller), period_s),
+                                    *setup.ecu_bus);
+  }
+  // The plant waits for the controller only on a real bus with a controller somewhere.
+  const bool plant_waits = !setup.synchronous && calibration.expect_controller;
+  const bool realtime = options.mode == RunMode::realtime;
+
+  StopSignal stop_guard;
+  Progress progress("hhv " + std::string(to_string(options.mode)) + " " + cycle.name,
+                    cycle.duration_s(), options.progress);
+  PeriodicTimer timer{std::chrono::microseconds(static_cast<std::int64_t>(period_us))};
+  std::vector<can::Frame> frames;
+  frames.reserve(16);
+  const auto start = Clock::now();
+  if (realtime) timer.start();
+
+  while (!plant.finished()) {
+    if (StopSignal::requested()) {
+      result.interrupted = true;
+      break;
+    }
+    const std::uint64_t sim_us = plant.now_us();
+    if (setup.sim_clock_us != nullptr) *setup.sim_clock_us = sim_us;
+    frames.clear();
+    plant.emit_frames(frames);
+    for (const can::Frame& f : frames) plant_bus->send(f);
+
+    // The in-process controller answers this step's PLANT_SYNC.
+    if (ecu) {
+      const std::uint64_t ecu_now = realtime ? can::monotonic_us() : sim_us;
+      const bool silent = static_cast<double>(sim_us) * 1e-6 >= options.ecu_silent_after_s;
+      if (silent) {
+        while (setup.ecu_bus->receive(microseconds(0))) {
+        }
+      } else if (setup.synchronous) {
+        ecu->drain(ecu_now);
+      } else {
+        const std::uint64_t give_up = can::monotonic_us() +
+            static_cast<std::uint64_t>(realtime ? period_us : options.ecu_timeout.count());
+        while (!ecu->sync_pending()) {
+          auto received = setup.ecu_bus->receive(until(give_up));
+          if (!received) break;
+          ecu->on_frame(*received, ecu_now);
+        }
+      }
+      if (!silent && ecu->sync_pending()) ecu->step(ecu_now);
+    }
+
+    // The plant takes the answer.
+    if (realtime) {
+      const std::uint64_t deadline = timer.next_deadline_us();
+      while (auto received = plant_bus->receive(until(deadline))) plant_take(plant, *received);
+      if (!timer.wait_next(StopSignal::flag())) {
+        result.interrupted = true;
+        break;
+      }
+    } else if (plant_waits) {
+      const bool first = plant.step_index() == 0 && options.wait_ecu.count() > 0;
+      const std::uint64_t give_up = can::monotonic_us() +
+          static_cast<std::uint64_t>(first ? options.wait_ecu.count() : options.ecu_timeout.count());
+      std::uint64_t resend_at = can::monotonic_us() + static_cast<std::uint64_t>(options.ecu_timeout.count());
+      while (!plant.command_received_for_current_step() && !StopSignal::requested()) {
+        const std::uint64_t now = can::monotonic_us();
+        if (now >= give_up) break;
+        if (first && now >= resend_at) {
+          // Waiting for the ECU to appear: repeat step 0's frames (fresh alive counters).
+          frames.clear();
+          plant.emit_frames(frames);
+          for (const can::Frame& f : frames) plant_bus->send(f);
+          resend_at = now + static_cast<std::uint64_t>(options.ecu_timeout.count());
+        }
+        auto received = plant_bus->receive(until(first ? std::min(give_up, resend_at) : give_up));
+        if (received) plant_take(plant, *received);
+      }
+      while (auto received = plant_bus->receive(microseconds(0))) plant_take(plant, *received);
+    } else {
+      while (auto received = plant_bus->receive(microseconds(0))) plant_take(plant, *received);
+    }
+
+    plant.advance();
+    const plant::StepRecord& record = plant.last_record();
+    if (record.motor_actual > 0.0) ++result.cvt_active_steps;
+    if (csv) csv->write(record, ecu ? &ecu->controller().outputs() : nullptr);
+    progress.update(record.time_s);
+  }
+  result.wall_s = seconds_since(start);
+  result.plant = plant.summary();
+  result.realtime_factor = result.wall_s > 0.0 ? result.plant.duration_s / result.wall_s : 0.0;
+  if (realtime) result.jitter = timer.jitter();
+
+  add_counters(result.frames, setup.plant_bus.counters());
+  result.frames.e2e_errors = result.plant.e2e_errors;
+  if (setup.ecu_bus != nullptr) add_counters(result.frames, setup.ecu_bus->counters());
+  if (ecu) {
+    result.ecu = ecu->report();
+    result.frames.e2e_errors += ecu->report().e2e_errors;
+  }
+  if (options.run_baseline) {
+    const auto baseline_start = Clock::now();
+    result.baseline = run_baseline(cycle, options.plant);
+    result.baseline_wall_s = seconds_since(baseline_start);
+  }
+  return result;
+}
+
+}  // namespace
+
+const char* to_string(RunMode mode) {
+  return mode == RunMode::realtime ? "realtime" : "lockstep";
+}
+
+const char* to_string(ControllerMode mode) {
+  switch (mode) {
+    case ControllerMode::optimal: return "optimal";
+    case ControllerMode::thesis: return "thesis";
+    case ControllerMode::off: return "off";
+  }
+  return "?";
+}
+
+plant::PlantSummary run_baseline(const Cycle& cycle, plant::PlantCalibration calibration) {
+  calibration.expect_controller = false;
+  plant::Plant plant(calibration, cycle);
+  std::vector<can::Frame> frames;
+  frames.reserve(16);
+  while (!plant.finished()) {
+    frames.clear();
+    plant.emit_frames(frames);  // same sensor path as on the bus; nobody listens
+    plant.advance();
+  }
+  return plant.summary();
+}
+
+LoopResult run_on_loopback(const Cycle& cycle, const LoopOptions& options) {
+  can::LoopbackHub hub;
+  std::uint64_t sim_clock_us = 0;
+  const bool lockstep = options.mode == RunMode::lockstep;
+  if (lockstep) {
+    hub.set_clock([&sim_clock_us] { return sim_clock_us; });
+  } else {
+    hub.set_clock(&realtime_us);
+  }
+  auto plant_end = hub.connect();
+  std::unique_ptr<can::LoopbackEndpoint> ecu_end;
+  if (options.controller != ControllerMode::off) ecu_end = hub.connect();
+  LoopSetup setup{*plant_end, ecu_end.get(), true, &sim_clock_us, lockstep};
+  LoopResult result = run_loop(cycle, options, setup);
+  return result;
+}
+
+LoopResult run_on_socketcan(const Cycle& cycle, const LoopOptions& options,
+                            const std::string& iface) {
+  can::SocketCanBus plant_bus(iface);
+  std::unique_ptr<can::SocketCanBus> ecu_bus;
+  if (options.controller != ControllerMode::off) ecu_bus = std::make_unique<can::SocketCanBus>(iface);
+  LoopSetup setup{plant_bus, ecu_bus.get(), false, nullptr, false};
+  return run_loop(cycle, options, setup);
+}
+
+LoopResult run_plant_node(const Cycle& cycle, const LoopOptions& options, can::Bus& bus) {
+  LoopOptions plant_options = options;
+  if (plant_options.controller == ControllerMode::thesis) plant_options.controller = ControllerMode::optimal;
+  LoopSetup setup{bus, nullptr, false, nullptr, false};
+  return run_loop(cycle, plant_options, setup);
+}
+
+EcuNodeResult run_ecu_node(const EcuNodeOptions& options, can::Bus& raw_bus) {
+  EcuNodeResult result;
+  std::unique_ptr<can::CandumpLogWriter> log;
+  std::unique_ptr<can::TracingBus> traced;
+  can::Bus* bus = &raw_bus;
+  if (!options.trace_path.empty()) {
+    log = std::make_unique<can::CandumpLogWriter>(options.trace_path, raw_bus.interface_name());
+    traced = std::make_unique<can::TracingBus>(raw_bus, *log, &realtime_us);
+    bus = traced.get();
+  }
+  EcuNode ecu(ecu_calibration(options.algorithm, options.control_period_s), *bus);
+  const std::uint64_t period_us = period_us_of(options.control_period_s);
+  const auto idle_us = static_cast<std::uint64_t>(std::llround(options.idle_timeout_s * 1e6));
+  StopSignal stop_guard;
+  const auto start = Clock::now();
+  std::uint64_t last_frame_us = can::monotonic_us();
+  std::uint64_t sim_now_us = 0;
+  auto silent = [&] {
+    return static_cast<double>(sim_now_us) * 1e-6 >= options.silent_after_s;
+  };
+  // Sim time of the step a frame belongs to: sensor frames precede their PLANT_SYNC.
+  auto note_sync = [&](const can::ReceivedFrame& received) {
+    if (received.error_frame || received.frame.id != can::ids::kPlantSync) return;
+    can::PlantSync<double> sync{};
+    if (can::decode(received.frame, sync) == can::Status::ok) {
+      sim_now_us = std::uint64_t{sync.sync_step} * period_us;
+    }
+  };
+  auto ended = [&] {
+    return result.saw_plant && ecu.controller().last_sync_phase() == can::SyncPhase::end_of_cycle;
+  };
+
+  if (options.mode == RunMode::lockstep) {
+    for (;;) {
+      if (StopSignal::requested()) {
+        result.interrupted = true;
+        break;
+      }
+      const std::uint64_t now = can::monotonic_us();
+      if (now - last_frame_us >= idle_us) {
+        result.idle_timeout = true;
+        break;
+      }
+      const std::uint64_t wait_us = std::min<std::uint64_t>(idle_us - (now - last_frame_us), 100000);
+      auto received = bus->receive(microseconds(static_cast<std::int64_t>(wait_us)));
+      if (!received) continue;
+      last_frame_us = can::monotonic_us();
+      note_sync(*received);
+      if (silent()) continue;  // test hook: deaf and mute from here on
+      ecu.on_frame(*received, sim_now_us);
+      if (ecu.sync_pending()) {
+        result.saw_plant = true;
+        ecu.step(sim_now_us);
+        if (ended()) {
+          result.end_of_cycle = true;
+          break;
+        }
+      }
+    }
+  } else {
+    PeriodicTimer timer{microseconds(static_cast<std::int64_t>(period_us))};
+    timer.start();
+    for (;;) {
+      const std::uint64_t deadline = timer.next_deadline_us();
+      while (auto received = bus->receive(until(deadline))) {
+        last_frame_us = can::monotonic_us();
+        note_sync(*received);
+        if (!silent()) ecu.on_frame(*received, can::monotonic_us());
+      }
+      if (!timer.wait_next(StopSignal::flag()) || StopSignal::requested()) {
+        result.interrupted = true;
+        break;
+      }
+      if (ecu.sync_pending()) result.saw_plant = true;
+      if (!silent()) ecu.step(can::monotonic_us());
+      if (ended()) {
+        result.end_of_cycle = true;
+        break;
+      }
+      if (can::monotonic_us() - last_frame_us >= idle_us) {
+        result.idle_timeout = true;
+        break;
+      }
+    }
+    result.jitter = timer.jitter();
+  }
+  result.wall_s = seconds_since(start);
+  result.report = ecu.report();
+  result.last_sync_step = ecu.controller().last_sync_step();
+  add_counters(result.frames, raw_bus.counters());
+  result.frames.e2e_errors = result.report.e2e_errors;
+  return result;
+}
+
+}  // namespace hhv::sim

@@ -1,0 +1,262 @@
+// Formatting of run results: JSON through nlohmann-json, the summary with fixed-width columns,
+// the CSV with printf's %.9g so every value round-trips.
+#include "sim/results.hpp"
+
+#include <cerrno>
+#include <cstring>
+#include <sstream>
+#include <stdexcept>
+
+#include "sim/closed_loop.hpp"
+
+namespace hhv::sim {
+namespace {
+
+const char* kStateNames[4] = {"INIT", "STANDBY", "ACTIVE", "DEGRADED"};
+
+std::string fmt(const char* format, double value) {
+  char text[64];
+  std::snprintf(text, sizeof text, format, value);
+  return text;
+}
+
+nlohmann::json energy_json(const plant::PlantSummary& s) {
+  const plant::EnergyLedger& e = s.energy;
+  return {{"fuel_J", e.fuel_J},
+          {"idle_fuel_J", e.idle_fuel_J},
+          {"engine_brake_J", e.engine_brake_J},
+          {"engine_loss_J", e.engine_loss_J},
+          {"drivetrain_loss_J", e.drivetrain_loss_J},
+          {"wheel_drive_J", e.wheel_drive_J},
+          {"aero_J", e.aero_J},
+          {"rolling_J", e.rolling_J},
+          {"brake_J", e.brake_J},
+          {"grade_J", e.grade_J},
+          {"kinetic_start_J", e.kinetic_start_J},
+          {"kinetic_end_J", e.kinetic_end_J},
+          {"sinks_J", e.sinks_J()},
+          {"residual_J", e.residual_J()},
+          {"closure_error_pct", s.closure_error_pct},
+          {"wheel_closure_error_pct", e.wheel_closure_error_pct()}};
+}
+
+}  // namespace
+
+double improvement_pct(const LoopResult& r) {
+  if (!r.baseline || r.baseline->fuel_economy_mpg <= 0.0) return 0.0;
+  return (r.plant.fuel_economy_mpg / r.baseline->fuel_economy_mpg - 1.0) * 100.0;
+}
+
+nlohmann::json to_json(const LoopResult& r) {
+  const plant::PlantSummary& s = r.plant;
+  nlohmann::json j;
+  j["cycle"] = r.cycle;
+  j["bus"] = r.bus;
+  j["mode"] = to_string(r.mode);
+  j["controller"] = to_string(r.controller);
+  j["steps"] = s.steps;
+  j["duration_s"] = s.duration_s;
+  j["distance_m"] = s.distance_m;
+  j["fuel_g"] = s.fuel_g;
+  j["idle_fuel_g"] = s.idle_fuel_g;
+  j["fuel_economy_mpg"] = s.fuel_economy_mpg;
+  j["avg_efficiency_pct"] = s.avg_efficiency_pct;
+  if (r.baseline) {
+    j["baseline"] = {{"controller", "off"},
+                     {"fuel_g", r.baseline->fuel_g},
+                     {"fuel_economy_mpg", r.baseline->fuel_economy_mpg},
+                     {"avg_efficiency_pct", r.baseline->avg_efficiency_pct},
+                     {"distance_m", r.baseline->distance_m},
+                     {"speed_error_max_mps", r.baseline->speed_error_max_mps},
+                     {"closure_error_pct", r.baseline->closure_error_pct},
+                     {"wall_s", r.baseline_wall_s}};
+    j["improvement_pct"] = improvement_pct(r);
+  } else {
+    j["baseline"] = nullptr;
+    j["improvement_pct"] = nullptr;
+  }
+  j["speed_error_max_mps"] = s.speed_error_max_mps;
+  j["speed_error_rms_mps"] = s.speed_error_rms_mps;
+  j["frames"] = {{"sent", r.frames.sent},
+                 {"received", r.frames.received},
+                 {"dropped", r.frames.dropped},
+                 {"e2e_errors", r.frames.e2e_errors},
+                 {"error_frames", r.frames.error_frames}};
+  j["wall_s"] = r.wall_s;
+  j["realtime_factor"] = r.realtime_factor;
+  j["energy"] = energy_json(s);
+  j["closure_error_pct"] = s.closure_error_pct;
+  j["plant_bus"] = {{"command_timeouts", s.command_timeouts},
+                    {"command_timeout_steps", s.command_timeout_steps},
+                    {"commands_accepted", s.commands_accepted},
+                    {"commands_stale", s.commands_stale},
+                    {"e2e_errors", s.e2e_errors},
+                    {"sensor_saturations", s.sensor_saturations}};
+  j["limits_s"] = {{"torque_limited", s.torque_limited_s},
+                   {"motor_speed_limited", s.motor_speed_limited_s},
+                   {"pump_speed_limited", s.pump_speed_limited_s},
+                   {"pressure_limited", s.pressure_limited_s},
+                   {"pressure_over_max", s.pressure_over_max_s},
+                   {"engine_over_wot", s.engine_over_wot_s},
+                   {"engine_over_speed", s.engine_over_speed_s}};
+  j["cvt_active_share"] =
+      s.steps > 0 ? static_cast<double>(r.cvt_active_steps) / static_cast<double>(s.steps) : 0.0;
+  if (r.ecu) {
+    const EcuReport& e = *r.ecu;
+    nlohmann::json shares;
+    for (std::size_t i = 0; i < 4; ++i) {
+      shares[kStateNames[i]] = e.steps > 0 ? static_cast<double>(e.state_steps[i]) /
+                                                 static_cast<double>(e.steps)
+                                           : 0.0;
+    }
+    j["controller_state_share"] = shares;
+    j["ecu"] = {{"steps", e.steps},
+                {"cvt_engaged_steps", e.cvt_engaged_steps},
+                {"e2e_errors", e.e2e_errors},
+                {"range_errors", e.range_errors},
+                {"timeouts", e.timeouts},
+                {"degraded_entries", e.degraded_entries},
+                {"transmit_failures", e.transmit_failures}};
+  }
+  if (r.jitter) j["jitter"] = to_json(*r.jitter);
+  j["interrupted"] = r.interrupted;
+  return j;
+}
+
+std::string to_text(const LoopResult& r) {
+  const plant::PlantSummary& s = r.plant;
+  std::ostringstream out;
+  out << "hhv run: " << r.cycle << " on " << r.bus << " (" << to_string(r.mode)
+      << "), controller " << to_string(r.controller) << (r.interrupted ? " — INTERRUPTED" : "")
+      << "\n";
+  out << "  duration          " << fmt("%10.1f s", s.duration_s) << "   distance "
+      << fmt("%.3f km", s.distance_m / 1000.0) << "\n";
+  out << "                        hybrid   baseline (controller off)\n";
+  out << "  fuel              " << fmt("%10.1f g", s.fuel_g);
+  if (r.baseline) out << fmt("   %10.1f g", r.baseline->fuel_g);
+  out << "\n  fuel economy      " << fmt("%10.2f mpg", s.fuel_economy_mpg);
+  if (r.baseline) out << fmt(" %10.2f mpg", r.baseline->fuel_economy_mpg);
+  out << "\n  avg efficiency    " << fmt("%10.2f %%", s.avg_efficiency_pct);
+  if (r.baseline) out << fmt("   %10.2f %%", r.baseline->avg_efficiency_pct);
+  out << "\n";
+  if (r.baseline) out << "  improvement       " << fmt("%+10.2f %% fuel economy", improvement_pct(r)) << "\n";
+  out << "  speed error       " << fmt("max %.3f m/s", s.speed_error_max_mps)
+      << fmt(", rms %.3f m/s", s.speed_error_rms_mps) << "\n";
+  out << "  energy closure    " << fmt("%.4f %%", s.closure_error_pct) << " of "
+      << fmt("%.2f MJ fuel", s.energy.fuel_J / 1e6) << "\n";
+  out << "  CVT active        "
+      << fmt("%10.1f %% of steps",
+             s.steps > 0 ? 100.0 * static_cast<double>(r.cvt_active_steps) / static_cast<double>(s.steps) : 0.0)
+      << "\n";
+  if (r.ecu) {
+    out << "  controller states ";
+    for (std::size_t i = 0; i < 4; ++i) {
+      const double share = r.ecu->steps > 0 ? 100.0 * static_cast<double>(r.ecu->state_steps[i]) /
+                                                  static_cast<double>(r.ecu->steps)
+                                            : 0.0;
+      out << kStateNames[i] << fmt(" %.1f %%", share) << (i < 3 ? ", " : "\n");
+    }
+  }
+  out << "  frames            sent " << r.frames.sent << ", received " << r.frames.received
+      << ", dropped " << r.frames.dropped << ", E2E errors " << r.frames.e2e_errors << "\n";
+  out << "  command timeouts  " << s.command_timeouts << " (" << s.command_timeout_steps
+      << " steps on the alpha_m = 0 fallback)\n";
+  if (r.jitter) {
+    out << "  period jitter     " << fmt("stddev %.1f us", r.jitter->period_stddev_us)
+        << fmt(", max |error| %.1f us", r.jitter->period_max_error_us)
+        << fmt(", max lateness %.1f us", r.jitter->lateness_max_us) << ", overruns "
+        << r.jitter->overruns << "\n";
+  }
+  out << "  wall time         " << fmt("%.3f s", r.wall_s)
+      << fmt(" (%.0f x real time)", r.realtime_factor) << "\n";
+  return out.str();
+}
+
+nlohmann::json to_json(const EcuNodeResult& r) {
+  const EcuReport& e = r.report;
+  nlohmann::json shares;
+  for (std::size_t i = 0; i < 4; ++i) {
+    shares[kStateNames[i]] =
+        e.steps > 0 ? static_cast<double>(e.state_steps[i]) / static_cast<double>(e.steps) : 0.0;
+  }
+  nlohmann::json j = {{"steps", e.steps},
+                      {"last_sync_step", r.last_sync_step},
+                      {"saw_plant", r.saw_plant},
+                      {"end_of_cycle", r.end_of_cycle},
+                      {"idle_timeout", r.idle_timeout},
+                      {"interrupted", r.interrupted},
+                      {"controller_state_share", shares},
+                      {"cvt_engaged_steps", e.cvt_engaged_steps},
+                      {"e2e_errors", e.e2e_errors},
+                      {"timeouts", e.timeouts},
+                      {"degraded_entries", e.degraded_entries},
+                      {"frames", {{"sent", r.frames.sent},
+                                  {"received", r.frames.received},
+                                  {"dropped", r.frames.dropped},
+                                  {"e2e_errors", r.frames.e2e_errors},
+                                  {"error_frames", r.frames.error_frames}}},
+                      {"wall_s", r.wall_s}};
+  if (r.jitter) j["jitter"] = to_json(*r.jitter);
+  return j;
+}
+
+std::string to_text(const EcuNodeResult& r) {
+  std::ostringstream out;
+  const char* why = r.end_of_cycle ? "end of cycle" : r.interrupted ? "stop signal"
+                    : r.idle_timeout ? "idle timeout" : "?";
+  out << "hhv ecu: stopped at " << why << " after " << r.report.steps << " steps (last SYNC step "
+      << r.last_sync_step << ")\n";
+  out << "  states   ";
+  for (std::size_t i = 0; i < 4; ++i) {
+    out << kStateNames[i] << ' ' << r.report.state_steps[i] << (i < 3 ? ", " : "\n");
+  }
+  out << "  frames   sent " << r.frames.sent << ", received " << r.frames.received << ", dropped "
+      << r.frames.dropped << ", E2E errors " << r.frames.e2e_errors << ", timeouts "
+      << r.report.timeouts << "\n";
+  return out.str();
+}
+
+StepCsvWriter::StepCsvWriter(const std::string& path) {
+  file_ = std::fopen(path.c_str(), "w");
+  if (file_ == nullptr) {
+    throw std::runtime_error("cannot write the CSV '" + path + "': " + std::strerror(errno) +
+                             " (check the folder exists and is writable)");
+  }
+  std::fputs(
+      "step,time_s,cycle_speed_m_s,cycle_accel_m_s2,vehicle_speed_m_s,accel_m_s2,distance_m,"
+      "speed_error_m_s,wheel_speed_rad_s,wheel_torque_demand_Nm,wheel_torque_Nm,brake_torque_Nm,"
+      "max_wheel_torque_Nm,gear,engine_speed_rad_s,engine_torque_Nm,engine_power_W,fuel_rate_g_s,"
+      "fuel_g,motor_cmd,motor_actual,motor_ceiling,pump_ratio,pressure_Pa,drivetrain_efficiency,"
+      "efficiency,command_fresh,command_timed_out,torque_limited,idle_fuel,"
+      "ecu_state,ecu_inactive_reason,ecu_command,ecu_optimum,ecu_predicted_efficiency,"
+      "ecu_predicted_conventional_efficiency,ecu_model_evaluations\n",
+      file_);
+}
+
+StepCsvWriter::~StepCsvWriter() {
+  if (file_ != nullptr) std::fclose(file_);
+}
+
+void StepCsvWriter::write(const plant::StepRecord& r, const control::Outputs<double>* e) {
+  std::fprintf(file_,
+               "%llu,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%d,%.9g,%.9g,%.9g,"
+               "%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%d,%d,%d,%d",
+               static_cast<unsigned long long>(r.step), r.time_s, r.cycle_speed_m_s,
+               r.cycle_accel_m_s2, r.vehicle_speed_m_s, r.accel_m_s2, r.distance_m,
+               r.speed_error_m_s, r.wheel_speed_rad_s, r.wheel_torque_demand_Nm, r.wheel_torque_Nm,
+               r.brake_torque_Nm, r.max_wheel_torque_Nm, r.gear, r.engine_speed_rad_s,
+               r.engine_torque_Nm, r.engine_power_W, r.fuel_rate_g_s, r.fuel_g, r.motor_cmd,
+               r.motor_actual, r.motor_ceiling, r.pump_ratio, r.pressure_Pa,
+               r.drivetrain_efficiency, r.efficiency, r.command_fresh ? 1 : 0,
+               r.command_timed_out ? 1 : 0, r.torque_limited ? 1 : 0, r.idle_fuel ? 1 : 0);
+  if (e != nullptr) {
+    std::fprintf(file_, ",%s,%s,%.9g,%.9g,%.9g,%.9g,%d\n", control::to_string(e->state),
+                 control::to_string(e->inactive_reason), e->motor_displacement_command,
+                 e->optimum_motor_displacement, e->predicted_overall_efficiency,
+                 e->predicted_conventional_efficiency, e->model_evaluations);
+  } else {
+    std::fputs(",,,,,,,\n", file_);
+  }
+}
+
+}  // namespace hhv::sim
