@@ -2,6 +2,8 @@
 // poll-based send/receive, kernel timestamps and drop counts from recvmsg control messages.
 #include "can/socketcan_bus.hpp"
 
+#include <cctype>
+
 #include <linux/can.h>
 #include <linux/can/error.h>
 #include <linux/can/raw.h>
@@ -57,10 +59,24 @@ bool kernel_has_socketcan() {
 
 SocketCanBus::SocketCanBus(const std::string& interface, const SocketCanOptions& options)
     : interface_(interface), options_(options) {
-  const std::string where = "CAN interface '" + interface + "'";
   if (interface.empty()) {
     throw BusError("no CAN interface name given: pass --bus IFACE (e.g. vcan0) or --bus loopback");
   }
+  // Linux names have no whitespace, '/' or ':' (dev_valid_name); a control character would also
+  // split or garble the one error line, so the name is quoted with those shown as '?'.
+  bool valid_name = true;
+  for (char ch : interface) {
+    if (!std::isgraph(static_cast<unsigned char>(ch)) || ch == '/' || ch == ':') valid_name = false;
+  }
+  if (!valid_name) {
+    std::string shown = interface.substr(0, 40);
+    for (char& ch : shown) {
+      if (!std::isprint(static_cast<unsigned char>(ch))) ch = '?';
+    }
+    throw BusError("CAN interface '" + shown + "': not a valid interface name (no spaces, control "
+                   "characters, '/' or ':'); pass e.g. --bus vcan0 or --bus loopback");
+  }
+  const std::string where = "CAN interface '" + interface + "'";
   if (interface.size() >= IFNAMSIZ) {
     throw BusError(where + ": name is " + std::to_string(interface.size()) +
                    " characters, Linux allows at most " + std::to_string(IFNAMSIZ - 1) +

@@ -9,6 +9,7 @@
 #include <fstream>
 #include <string>
 
+#include "can/socketcan_bus.hpp"
 #include "sim/cycle.hpp"
 
 namespace {
@@ -89,6 +90,23 @@ TEST(HardeningRegression, GarbageIsQuotedShortAndPrintable) {
   EXPECT_LT(e.size(), f.string().size() + 120) << e;
   for (char c : e) EXPECT_TRUE(std::isprint(static_cast<unsigned char>(c))) << int(c);
   fs::remove_all(f.parent_path());
+}
+
+// A newline in --bus split the one error line in two ("CAN interface 'vcan<LF>0' does not
+// exist"); names with whitespace, control characters, '/' or ':' are now refused up front.
+TEST(HardeningRegression, InterfaceNameWithAControlCharacterIsOneLine) {
+  for (const std::string& name : {std::string("vcan\n0"), std::string("vc an0"),
+                                 std::string("../../x"), std::string("can:0"),
+                                 std::string("vcan0\x1b[2J")}) {
+    try {
+      hhv::can::SocketCanBus bus(name, hhv::can::SocketCanOptions{});
+      ADD_FAILURE() << "opened '" << name << "'";
+    } catch (const hhv::can::BusError& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find("not a valid interface name"), std::string::npos) << what;
+      for (char c : what) EXPECT_TRUE(std::isprint(static_cast<unsigned char>(c))) << what;
+    }
+  }
 }
 
 }  // namespace

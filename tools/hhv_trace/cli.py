@@ -119,13 +119,18 @@ def _run(args) -> int:
     return EXIT_BAD_INPUT
 
 
+def _one_line(text: str) -> str:
+    """`text` as one printable line (control characters of a quoted bad input become '?')."""
+    return "".join(ch if ch.isprintable() else "?" for ch in " ".join(str(text).split()))
+
+
 def main(argv=None) -> int:
     """Entry point of the console script. Returns the exit status."""
     args = _parser().parse_args(argv)
     try:
         return _run(args)
     except TraceError as exc:
-        print(f"hhv-trace: error: {exc}", file=sys.stderr)
+        print(f"hhv-trace: error: {_one_line(exc)}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         print("hhv-trace: interrupted", file=sys.stderr)

@@ -104,7 +104,18 @@ Command add_reference_command(CLI::App& app) {
       ->check(CLI::Range(2, 100001))
       ->capture_default_str();
   return {sub, [opt]() {
-            if (!opt->profile.empty()) return print_profile(*opt);
+            if (!opt->profile.empty()) {
+              // NaN, infinities and absurd points printed rows of nan with exit 0. The bounds
+              // are the DBC's VehicleSpeed (forward only) and VehicleAccelDemand ranges.
+              const double v = opt->profile[0], a = opt->profile[1];
+              if (!(v >= 0.0 && v <= 60.0) || !(a >= -10.0 && a <= 10.0)) {
+                std::fprintf(stderr,
+                             "hhv: error: --profile %g,%g: need 0 <= V <= 60 m/s and "
+                             "-10 <= A <= 10 m/s^2, finite\n", v, a);
+                return 2;
+              }
+              return print_profile(*opt);
+            }
             sim::Cycle cycle;
             try {
               cycle = sim::resolve_cycle(opt->cycle, sim::kThesisMphToMs);
