@@ -58,9 +58,14 @@ def hhv_run(tmp_path_factory):
     return log, json.loads(r.stdout)
 
 
-def test_fuel_economy_agrees_with_hhv_run_within_1_percent(hhv_run):
+@pytest.fixture(scope="module")
+def run_summary(hhv_run):
+    return json.loads(trace_tool("summary", hhv_run[0], "--json").stdout)
+
+
+def test_fuel_economy_agrees_with_hhv_run_within_1_percent(hhv_run, run_summary):
     log, result = hhv_run
-    s = json.loads(trace_tool("summary", log, "--json").stdout)
+    s = run_summary
     assert s["fuel_economy_mpg"] == pytest.approx(mpg_of(result), rel=0.01)
     if "distance_m" in result:
         assert s["distance_m"] == pytest.approx(result["distance_m"], rel=0.01)
@@ -69,11 +74,11 @@ def test_fuel_economy_agrees_with_hhv_run_within_1_percent(hhv_run):
 
 
 @pytest.mark.parametrize("suffix", [".asc", ".blf"])
-def test_converted_hhv_run_trace_gives_the_same_summary(hhv_run, tmp_path, suffix):
+def test_converted_hhv_run_trace_gives_the_same_summary(hhv_run, run_summary, tmp_path, suffix):
     log, _ = hhv_run
     out = tmp_path / f"ece15{suffix}"
     trace_tool("convert", log, out)
-    a = json.loads(trace_tool("summary", log, "--json").stdout)
+    a = run_summary
     b = json.loads(trace_tool("summary", out, "--json").stdout)
     for key in ("duration_s", "distance_m", "fuel_g", "fuel_economy_mpg", "cvt_active_share"):
         assert b[key] == pytest.approx(a[key], rel=1e-6, abs=1e-9), key

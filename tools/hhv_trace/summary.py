@@ -59,6 +59,14 @@ def _shares(trace: Trace, msg: str, sig: str) -> Dict[str, float]:
     return out
 
 
+def _positive_share(trace: Trace, msg: str, sig: str) -> Optional[float]:
+    """Time share in which a signal is > 0 (e.g. the measured swashplate ratio)."""
+    mt = trace.get(msg)
+    if mt is None or sig not in mt.values or mt.hold_s.sum() <= 0:
+        return None
+    return float(mt.hold_s[mt.column(sig) > 0].sum() / mt.hold_s.sum())
+
+
 def _alpha_stats(trace: Trace) -> Optional[dict]:
     mt = trace.get(COMMAND[0])
     if mt is None or COMMAND[1] not in mt.values:
@@ -166,6 +174,7 @@ def summarize(trace: Trace) -> dict:
         "fuel_economy_mpg": mpg,
         "fuel_economy_L_per_100km": (volume_l / (distance / 1e5)) if volume_l and distance else None,
         "cvt_active_share": alpha["cvt_active_share"] if alpha else None,
+        "cvt_engaged_share_measured": _positive_share(trace, "PLANT_CVT", "MotorSwashRatio"),
         "alpha_hat_m": alpha,
         "controller_states": _shares(trace, *STATE),
         "inactive_reasons": _shares(trace, *INACTIVE),
@@ -205,7 +214,8 @@ def render_text(s: dict) -> str:
              f"distance    {_f(s['distance_m'], '.1f', ' m')}",
              f"fuel        {_f(s['fuel_g'], '.2f', ' g')}   ({_f(s['fuel_volume_L'], '.4f', ' L')} at {s['fuel_density_kg_m3']} kg/m^3)",
              f"economy     {_f(s['fuel_economy_mpg'], '.2f', ' mpg')}   ({_f(s['fuel_economy_L_per_100km'], '.2f', ' L/100 km')})",
-             f"CVT active  {_f(None if s['cvt_active_share'] is None else 100 * s['cvt_active_share'], '.1f', ' % of the time (alpha_hat_m command > 0)')}"]
+             f"CVT active  {_f(None if s['cvt_active_share'] is None else 100 * s['cvt_active_share'], '.1f', ' % of the time (alpha_hat_m command > 0)')}; "
+             f"{_f(None if s['cvt_engaged_share_measured'] is None else 100 * s['cvt_engaged_share_measured'], '.1f', ' % measured > 0 (PLANT_CVT)')}"]
     a = s["alpha_hat_m"]
     if a and "mean" in a:
         lines.append(f"alpha_hat_m mean {a['mean']:.3f}  std {a['std']:.3f}  min {a['min']:.3f}  "

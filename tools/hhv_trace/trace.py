@@ -5,9 +5,10 @@
 Every frame of a DBC message is counted; only frames with DLC 8 and a good E2E CRC are decoded
 (as the ECU's receiver would), and their counter sequence is checked like hhv::can::e2e::check.
 
-Time base: when the trace holds PLANT_SYNC, a frame's time is the SyncStep of the latest good
-PLANT_SYNC times its DBC cycle time (10 ms), relative to the first one: the simulation's own
-clock, whatever clock wrote the log. Without PLANT_SYNC it is the log timestamp relative to the
+Time base: when the trace holds PLANT_SYNC, a frame's time is the SyncStep of the good PLANT_SYNC
+nearest to it in log time (the latest one before it if the log's timestamps go backwards) times
+the DBC cycle time (10 ms), relative to the first one: the simulation's own clock, whatever
+clock wrote the log. Without PLANT_SYNC it is the log timestamp relative to the
 first frame. Timing statistics (periods, jitter, gaps, bus load) always use the log timestamps.
 """
 from __future__ import annotations
@@ -177,7 +178,19 @@ def _finish(trace: Trace) -> None:
         first_step = min(int(s) for s in sync.values[SYNC_STEP_SIGNAL])
     t0 = trace.first_log_s or 0.0
     end = 0.0
+    sync_ts = np.asarray(sync.sample_log_s, dtype=float) if use_sync else None
+    sync_steps = np.asarray(sync.values[SYNC_STEP_SIGNAL], dtype=float) if use_sync else None
+    nearest = use_sync and sync_ts.size > 0 and bool(np.all(np.diff(sync_ts) >= 0))
     for mt in trace.messages.values():
+        if nearest and mt.samples:
+            # Each frame belongs to the step of the PLANT_SYNC nearest in log time (an equal
+            # timestamp wins), so sensor frames sent just before or just after their step's
+            # PLANT_SYNC both land in that step.
+            ts = np.asarray(mt.sample_log_s, dtype=float)
+            hi = np.clip(np.searchsorted(sync_ts, ts, side="left"), 0, sync_ts.size - 1)
+            lo = np.clip(hi - 1, 0, sync_ts.size - 1)
+            pick = np.where(np.abs(sync_ts[hi] - ts) <= np.abs(ts - sync_ts[lo]), hi, lo)
+            mt.sample_step = [int(x) for x in sync_steps[pick]]
         if use_sync:
             keep = [i for i, s in enumerate(mt.sample_step) if s is not None]
             trace.frames_before_sync += mt.samples - len(keep)
