@@ -23,9 +23,11 @@ CycleSample CycleReference::sample(double time_s) {
   }
   if (abs_t < t[segment_]) segment_ = 0;  // rewind (not used by the plant)
   while (segment_ + 2 < n && abs_t >= t[segment_ + 1]) ++segment_;
-  const double dt = t[segment_ + 1] - t[segment_];
-  const double slope = (v[segment_ + 1] - v[segment_]) / dt;
-  return {v[segment_] + slope * (abs_t - t[segment_]), slope};
+  if (slope_segment_ != segment_) {  // one divide per segment, not per sample
+    slope_segment_ = segment_;
+    slope_ = (v[segment_ + 1] - v[segment_]) / (t[segment_ + 1] - t[segment_]);
+  }
+  return {v[segment_] + slope_ * (abs_t - t[segment_]), slope_};
 }
 
 }  // namespace hhv::plant

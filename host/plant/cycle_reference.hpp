@@ -33,6 +33,8 @@ class CycleReference {
  private:
   const hhv::sim::Cycle& cycle_;
   std::size_t segment_ = 0;  ///< index i of the segment [t_i, t_{i+1}) last used
+  std::size_t slope_segment_ = static_cast<std::size_t>(-1);  ///< segment `slope_` belongs to
+  double slope_ = 0.0;       ///< (v_{i+1} − v_i)/(t_{i+1} − t_i) of slope_segment_
 };
 
 }  // namespace hhv::plant

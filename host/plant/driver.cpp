@@ -3,10 +3,19 @@
 #include "plant/driver.hpp"
 
 #include <algorithm>
-
-#include "hhv/model/road_load.hpp"
+#include <cmath>
 
 namespace hhv::plant {
+
+Driver::Driver(const DriverParams& params, const hhv::model::Calibration<double>& model)
+    : params_(params),
+      inertia_Nm_per_m_s2_((0.5 * model.vehicle_mass_kg * model.wheel_radius_m * model.wheel_radius_m +
+                            model.wheel_inertia_kg_m2) /
+                           model.wheel_radius_m),  // Eq. 2.7 with ω̇w = a/r (Eq. 2.6)
+      drag_Nm_per_m2_s2_(0.25 * model.air_density_kg_m3 * model.drag_coefficient *
+                         model.frontal_area_m2 * model.wheel_radius_m),  // Eq. 2.7, ωw = v/r
+      road_Nm_(0.5 * model.vehicle_mass_kg * model.gravity_m_s2 * model.wheel_radius_m *
+               (model.rolling_resistance_coefficient + std::sin(model.road_incline_rad))) {}
 
 DriverOutput Driver::step(double dt_s, const CycleSample& ref, double vehicle_speed_m_s,
                           double max_drive_torque_Nm) {
@@ -24,7 +33,7 @@ DriverOutput Driver::step(double dt_s, const CycleSample& ref, double vehicle_sp
     return out;
   }
 
-  out.feedforward_Nm = hhv::model::wheel_torque_Nm(model_, ref.speed_m_s, ref.accel_m_s2);  // Eq. 2.7
+  out.feedforward_Nm = feedforward_Nm(ref.speed_m_s, ref.accel_m_s2);  // Eq. 2.7
   const double unsaturated =
       out.feedforward_Nm + params_.kp_Nm_per_m_s * out.speed_error_m_s + integral_Nm_;
   double request = unsaturated;

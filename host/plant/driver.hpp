@@ -37,14 +37,13 @@ struct DriverOutput {
 class Driver {
  public:
   /// `model` supplies Eq. 2.7's vehicle constants for the feed-forward. Costs nothing.
-  Driver(const DriverParams& params, const hhv::model::Calibration<double>& model)
-      : params_(params), model_(model) {}
+  Driver(const DriverParams& params, const hhv::model::Calibration<double>& model);
 
   /// One step of `dt_s`: reference `ref`, measured vehicle speed, and the largest drive torque
   /// per wheel the powertrain can deliver now (≥ 0). Returns the saturated request.
   /// Anti-windup: the integral only grows while the output is not saturated in the direction of
   /// the error (conditional integration), and it is bounded by integral_limit_Nm.
-  /// Cost: ~30 flops and one sin() (Eq. 2.7).
+  /// Cost: ~20 flops (Eq. 2.7's coefficients are precomputed), no divide.
   DriverOutput step(double dt_s, const CycleSample& ref, double vehicle_speed_m_s,
                     double max_drive_torque_Nm);
 
@@ -54,9 +53,18 @@ class Driver {
   /// Parameters in use. Costs O(1).
   const DriverParams& params() const { return params_; }
 
+  /// Eq. 2.7 at a speed and acceleration with the precomputed coefficients, N·m per wheel.
+  /// Equals hhv::model::wheel_torque_Nm up to rounding. Costs 4 flops.
+  double feedforward_Nm(double speed_m_s, double accel_m_s2) const {
+    return inertia_Nm_per_m_s2_ * accel_m_s2 + drag_Nm_per_m2_s2_ * speed_m_s * speed_m_s + road_Nm_;
+  }
+
  private:
   DriverParams params_;
-  const hhv::model::Calibration<double>& model_;
+  // Eq. 2.7 as Tw = inertia·a + drag·v² + road, per wheel.
+  double inertia_Nm_per_m_s2_;  ///< (½ m r² + J)/r
+  double drag_Nm_per_m2_s2_;    ///< ¼ ρ Cd Ad r
+  double road_Nm_;              ///< ½ m g r (Cr + sin β)
   double integral_Nm_ = 0.0;
 };
 

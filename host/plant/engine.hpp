@@ -37,7 +37,13 @@ class Engine {
  public:
   /// Starts idling at ωe,min. Costs nothing.
   Engine(const EngineParams& params, const hhv::model::Calibration<double>& model)
-      : params_(params), model_(model) {
+      : params_(params),
+        model_(model),
+        // Eq. 2.49 as c0 + c1 ω + c2 ω²
+        wot_c0_(model.engine_max_power_W / model.engine_speed_at_max_power_rad_s),
+        wot_c1_(model.engine_max_power_W /
+                (model.engine_speed_at_max_power_rad_s * model.engine_speed_at_max_power_rad_s)),
+        wot_c2_(-wot_c1_ / model.engine_speed_at_max_power_rad_s) {
     state_.speed_rad_s = model.engine_min_speed_rad_s;
     state_.fuel_rate_g_s = params.idle_fuel_rate_g_s;
     state_.at_idle_floor = true;
@@ -49,7 +55,13 @@ class Engine {
   double max_torque_Nm(double speed_rad_s) const {
     if (speed_rad_s > model_.engine_max_speed_rad_s) return 0.0;  // Eq. 3.8
     const double w = std::max(speed_rad_s, model_.engine_min_speed_rad_s);
-    return hhv::model::wot_torque_Nm(model_, w);  // Eq. 2.49
+    return wot_Nm(w);
+  }
+
+  /// The WOT line T'e(ω) = Πmax/ωo + Πmax ω/ωo² − Πmax ω²/ωo³ (Eq. 2.49) with folded
+  /// coefficients (equals hhv::model::wot_torque_Nm up to rounding). Returns N·m. Costs 4 flops.
+  double wot_Nm(double speed_rad_s) const {
+    return wot_c0_ + (wot_c1_ + wot_c2_ * speed_rad_s) * speed_rad_s;  // Eq. 2.49
   }
 
   /// Sets the operating point for one step of `dt_s` and integrates the fuel. `fuel_map_g_s` is
@@ -64,7 +76,8 @@ class Engine {
     state_.at_idle_floor = !(fuel_map_g_s > params_.idle_fuel_rate_g_s);
     state_.fuel_rate_g_s = state_.at_idle_floor ? params_.idle_fuel_rate_g_s : fuel_map_g_s;
     state_.over_speed = speed_rad_s > model_.engine_max_speed_rad_s;
-    state_.over_wot = torque_Nm > hhv::model::wot_torque_Nm(model_, speed_rad_s);  // Eq. 3.7
+    // 1e-4: the drive limit is taken at the step's starting speed, the point at its mean speed.
+    state_.over_wot = torque_Nm > wot_Nm(speed_rad_s) * (1.0 + 1e-4);  // Eq. 3.7
     fuel_g_ += state_.fuel_rate_g_s * dt_s;
     return state_;
   }
@@ -79,6 +92,7 @@ class Engine {
  private:
   EngineParams params_;
   const hhv::model::Calibration<double>& model_;
+  double wot_c0_, wot_c1_, wot_c2_;
   EngineState state_{};
   double fuel_g_ = 0.0;
 };

@@ -64,6 +64,7 @@ Plant::Plant(const PlantCalibration& cal, const hhv::sim::Cycle& cycle)
       engine_(cal_.engine, cal_.model),
       powertrain_(cal_.powertrain, cal_.model),
       actuator_(cal_.actuator, cal_.internal_step_s),
+      cvt_(cal_.model, cal_.cvt_limits),
       link_(static_cast<std::uint32_t>(
           std::max(1.0, std::round(cal.command_timeout_s / cal.control_period_s)))) {
   // The internal step is control_period / substeps exactly, so steps add up to the period.
@@ -120,7 +121,7 @@ void Plant::advance() {
   in_timeout_ = cmd.timed_out;
   gear_ = hhv::model::gear_for_speed(m, vehicle_.speed_m_s());  // Table 3-7
   const double gearbox_ratio = hhv::model::gear_ratio(m, gear_);
-  const double r = m.wheel_radius_m;
+  const double inv_r = 1.0 / m.wheel_radius_m;
   const double v_start = vehicle_.speed_m_s();
   const double t0 = static_cast<double>(step_index_) * cal_.control_period_s;
 
@@ -133,7 +134,7 @@ void Plant::advance() {
     // 1. reference
     const CycleSample ref = reference_.sample(t);
     const double v0 = vehicle_.speed_m_s();
-    const double wheel_speed0 = v0 / r;  // Eq. 2.6
+    const double wheel_speed0 = v0 * inv_r;  // Eq. 2.6
     // 2. engine limit: WOT at the engine speed (kinematic with the mechanical path alone; the
     //    model's Πe/Te of the previous internal step while the CVT carries power).
     const double alpha_now = actuator_.position();
@@ -148,7 +149,10 @@ void Plant::advance() {
     const double drive_Nm = std::max(0.0, last_driver_.torque_request_Nm);
     const double brake_Nm = std::max(0.0, -last_driver_.torque_request_Nm);
     // 4. CVT limits and 5. actuator
-    ceiling = cvt_ceiling(m, cal_.cvt_limits, wheel_speed0, drive_Nm);
+    // The ceiling only matters while the swashplate is, or is asked to be, off zero.
+    ceiling = (cmd.alpha_m > 0.0 || actuator_.position() > 0.0)
+                  ? cvt_.ceiling(wheel_speed0, drive_Nm)
+                  : CvtCeiling{1.0, CvtLimit::none};
     if (actuator_.step(cmd.alpha_m, ceiling.alpha_max)) {
       switch (ceiling.binding) {
         case CvtLimit::motor_speed: motor_speed_limited_s_ += dt_s_; break;
@@ -159,11 +163,11 @@ void Plant::advance() {
     }
     // 6. vehicle
     vstep = vehicle_.step(dt_s_, drive_Nm, brake_Nm);
-    const double wheel_speed = vstep.mean_speed_m_s / r;  // Eq. 2.6
+    const double wheel_speed = vstep.mean_speed_m_s * inv_r;  // Eq. 2.6
     // 7. powertrain: no power through the CVT without drive torque.
     const double alpha_eff = drive_Nm > 0.0 ? actuator_.position() : 0.0;
     last_point_ = powertrain_.operating_point(wheel_speed, drive_Nm, gearbox_ratio, alpha_eff);
-    last_cvt_ = cvt_point(m, wheel_speed, drive_Nm, alpha_eff);
+    last_cvt_ = cvt_.point(wheel_speed, drive_Nm, alpha_eff);
     // 8. engine
     engine_state = engine_.step(dt_s_, last_point_.engine_speed_rad_s, last_point_.engine_torque_Nm,
                                 last_point_.engine_power_W, last_point_.bsfc_g_per_kWh,

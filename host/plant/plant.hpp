@@ -97,6 +97,7 @@ class Plant {
   Engine engine_;
   Powertrain powertrain_;
   Actuator actuator_;
+  CvtLimiter cvt_;
   SensorBus sensors_;
   CommandLink link_;
   EnergyLedger ledger_{};

@@ -26,7 +26,7 @@ struct PowertrainPoint {
   double wheel_torque_Nm = 0.0;       ///< drive torque per wheel, ≥ 0
   double gearbox_ratio = 1.0;         ///< Ξt
   double alpha_m = 0.0;               ///< α̂m that carries power (0 when unloaded)
-  double psi = 0.0;                   ///< ψ (Eq. 2.39), 0 when unloaded
+  double psi = 0.0;                   ///< ψ (Eq. 2.39), 0 when unloaded or the CVT is idle
   double drivetrain_efficiency = 1.0; ///< ηeff (Eq. 2.59)
   double engine_power_W = 0.0;        ///< Πe = 2Πw/ηeff (Eq. 2.42)
   double engine_torque_Nm = 0.0;      ///< Te (Eq. 2.40)
@@ -37,17 +37,27 @@ struct PowertrainPoint {
 };
 
 /// The drivetrain. For a wheel speed, a delivered drive torque, a gear and the ACTUAL motor ratio
-/// it gives the engine's operating point exactly as hhv::model::evaluate_at_wheel does; the only
-/// difference is that the four unit efficiencies are cached between refreshes. With α̂m = 0
-/// (or ωw = 0) they are 1 in the model too, so the result equals the model's bit for bit.
-/// With no positive drive torque the drivetrain is unloaded (no power through the CVT, whatever
-/// α̂m is: the thesis' drivetrain cannot regenerate) and the engine idles or turns with the
-/// gearbox.
+/// it gives the engine's operating point by the model library's relations (Eqs. 2.39, 2.40, 2.42,
+/// 2.56, 2.59, 3.1–3.2), algebraically rearranged so that an internal step costs at most two
+/// divides; the four unit efficiencies (Eq. 2.60) are cached between refreshes by the full
+/// hhv::model::evaluate_at_wheel. With α̂m = 0 (or ωw = 0) they are 1 in the model too, so the
+/// result equals the model's to rounding (a few ulps). With no positive drive torque the
+/// drivetrain is unloaded: no power through the CVT, whatever α̂m is (the thesis' drivetrain
+/// cannot regenerate), and the engine idles or turns with the gearbox.
 class Powertrain {
  public:
-  /// Expands the BSFC polynomial once. Costs ~10 flops.
+  /// Expands the BSFC polynomial once. Costs ~20 flops.
   Powertrain(const PowertrainParams& params, const hhv::model::Calibration<double>& model)
-      : params_(params), model_(model), bsfc_(hhv::model::scaled_bsfc_polynomial(model)) {}
+      : params_(params),
+        model_(model),
+        bsfc_(hhv::model::scaled_bsfc_polynomial(model)),
+        psi_times_torque_Nm_(model.cvt_to_spur_ratio * model.differential_ratio *
+                             model.working_pressure_Pa * model.motor_max_displacement_m3_rad /
+                             2.0),  // Eq. 2.39: ψ = this / Tw
+        hydraulic_torque_Nm_(model.cvt_to_spur_ratio * model.working_pressure_Pa *
+                             model.motor_max_displacement_m3_rad) {
+    set_gear_ratio(1.0);
+  }
 
   /// Engine speed the gearbox imposes, ωw Ξt ξd, or ωe,min when that is lower (the clutch slips
   /// below the launch speed). Returns rad/s. Costs 3 flops.
@@ -58,23 +68,22 @@ class Powertrain {
 
   /// Largest drive torque per wheel for an engine torque limit `engine_torque_max_Nm`, inverting
   /// Eq. 2.40 with Eq. 2.39: Te = 2Tw/(Ξt ξd) + ξ2 P Vmmax ηtm α̂m / Ξt. Uses the cached ηtm.
-  /// Returns N·m (≥ 0). Costs ~8 flops.
-  double max_wheel_torque_Nm(double engine_torque_max_Nm, double gearbox_ratio,
-                             double alpha_m) const {
-    const double hydraulic_Nm = alpha_m > 0.0
-                                    ? model_.cvt_to_spur_ratio * model_.working_pressure_Pa *
-                                          model_.motor_max_displacement_m3_rad *
-                                          motor_torque_eff_ * alpha_m / gearbox_ratio
-                                    : 0.0;
+  /// Returns N·m (≥ 0). Costs ~8 flops (a divide when the gear ratio changed).
+  double max_wheel_torque_Nm(double engine_torque_max_Nm, double gearbox_ratio, double alpha_m) {
+    set_gear_ratio(gearbox_ratio);
+    const double hydraulic_Nm =
+        alpha_m > 0.0 ? hydraulic_torque_Nm_ * motor_torque_eff_ * alpha_m * inverse_gear_ : 0.0;
     const double tw = (engine_torque_max_Nm - hydraulic_Nm) * gearbox_ratio *
-                      model_.differential_ratio / 2.0;  // Eq. 2.40 inverted
+                      model_.differential_ratio * 0.5;  // Eq. 2.40 inverted
     return std::max(0.0, tw);
   }
 
   /// The operating point. Refreshes the cached unit efficiencies with the full model when they
-  /// are due. Cost: ~40 flops and 3 divides; one evaluate_at_wheel (4 exp, 4 sqrt) on refresh.
+  /// are due. Cost: ~30 flops, no divide with α̂m = 0, two with α̂m > 0; one evaluate_at_wheel
+  /// (4 exp, 4 sqrt) on refresh.
   PowertrainPoint operating_point(double wheel_speed_rad_s, double wheel_torque_Nm,
                                   double gearbox_ratio, double alpha_m) {
+    set_gear_ratio(gearbox_ratio);
     PowertrainPoint p;
     p.wheel_speed_rad_s = wheel_speed_rad_s;
     p.gearbox_ratio = gearbox_ratio;
@@ -85,43 +94,37 @@ class Powertrain {
     p.loaded = true;
     p.wheel_torque_Nm = wheel_torque_Nm;
     p.alpha_m = alpha_m;
+    const double wheel_power_W = wheel_speed_rad_s * wheel_torque_Nm;  // Eq. 2.43
+    const double mechanical_Nm = 2.0 * wheel_torque_Nm * inverse_overall_;  // 2Tw/(Ξt ξd)
     const bool cvt_idle = wheel_speed_rad_s == 0.0 || alpha_m == 0.0;  // Appendix A
-    double eta_tp = 1.0, eta_tm = 1.0, eta_vp = 1.0, eta_vm = 1.0;
-    if (!cvt_idle) {
+    if (cvt_idle) {
+      // ηeff = 1 (Eq. 2.59 with ψ α̂m = 0): Πe = 2Πw, Te = 2Tw/(Ξt ξd), ωe = ωw Ξt ξd.
+      cache_valid_ = false;  // the next loaded step with α̂m > 0 refreshes at once
+      p.engine_power_W = std::max(0.0, 2.0 * wheel_power_W);                 // Eq. 2.42
+      p.engine_torque_Nm = mechanical_Nm;                                    // Eq. 2.40
+      p.engine_speed_rad_s = wheel_speed_rad_s * gearbox_ratio * model_.differential_ratio;
+    } else {
       if (!cache_valid_ || steps_since_refresh_ >= params_.efficiency_refresh_steps) {
         refresh(wheel_speed_rad_s, wheel_torque_Nm, gearbox_ratio, alpha_m);
       }
       ++steps_since_refresh_;
-      eta_tp = pump_torque_eff_;
-      eta_tm = motor_torque_eff_;
-      eta_vp = pump_volumetric_eff_;
-      eta_vm = motor_volumetric_eff_;
-    } else {
-      cache_valid_ = false;  // the next loaded step with α̂m > 0 refreshes at once
-      motor_torque_eff_ = 1.0;
+      p.psi = psi_times_torque_Nm_ / wheel_torque_Nm;  // Eq. 2.39
+      const double psi_alpha = p.psi * alpha_m;
+      // 1/ηeff = 1 + (1 − ηsηf)/(ηsηf) ψ α̂m (Eq. 2.59), so Πe = 2Πw/ηeff (Eq. 2.42):
+      const double inverse_efficiency = 1.0 + loss_over_sf_ * psi_alpha;
+      p.drivetrain_efficiency = 1.0 / inverse_efficiency;
+      p.engine_power_W = std::max(0.0, 2.0 * wheel_power_W * inverse_efficiency);  // Eq. 2.42
+      p.engine_torque_Nm =
+          std::max(0.0, mechanical_Nm * (1.0 + psi_alpha * motor_torque_eff_));  // Eq. 2.40
+      p.engine_speed_rad_s = p.engine_torque_Nm > 0.0 ? p.engine_power_W / p.engine_torque_Nm
+                                                      : 0.0;  // Appendix A: ωe = Πe/Te
     }
-    // The same expressions, in the same order, as hhv::model::evaluate_at_wheel.
-    const double wheel_power_W = wheel_speed_rad_s * wheel_torque_Nm;  // Eq. 2.43
-    p.psi = hhv::model::cvt_torque_ratio(model_, wheel_torque_Nm);     // Eq. 2.39
-    const double eta_s = eta_vp * eta_vm;                              // Eq. 2.25
-    const double eta_f = eta_tp * eta_tm;                              // Eq. 2.25
-    p.drivetrain_efficiency = hhv::model::drivetrain_efficiency(eta_s, eta_f, p.psi, alpha_m);  // Eq. 2.59
-    p.engine_power_W = 2.0 * wheel_power_W / p.drivetrain_efficiency;  // Eq. 2.42
-    if (p.engine_power_W < 0.0) p.engine_power_W = 0.0;
-    p.engine_torque_Nm = hhv::model::engine_torque_from_wheel(model_, wheel_torque_Nm, gearbox_ratio,
-                                                              p.psi, eta_tm, alpha_m);  // Eq. 2.40
-    if (p.engine_torque_Nm < 0.0) p.engine_torque_Nm = 0.0;
-    if (p.engine_torque_Nm == 0.0) {
-      p.engine_speed_rad_s = model_.engine_min_speed_rad_s;
-    } else {
-      p.engine_speed_rad_s = p.engine_power_W / p.engine_torque_Nm;
-      if (p.engine_speed_rad_s < model_.engine_min_speed_rad_s) {
-        p.engine_speed_rad_s = model_.engine_min_speed_rad_s;
-      }
+    if (p.engine_speed_rad_s < model_.engine_min_speed_rad_s) {
+      p.engine_speed_rad_s = model_.engine_min_speed_rad_s;  // Appendix A
     }
     p.bsfc_g_per_kWh =
         hhv::model::bsfc_g_per_kWh(bsfc_, p.engine_speed_rad_s, p.engine_torque_Nm);  // Eq. 3.1
-    p.fuel_map_g_s = hhv::model::fuel_rate_g_s(p.bsfc_g_per_kWh, p.engine_power_W);  // Eq. 2.56
+    p.fuel_map_g_s = p.bsfc_g_per_kWh * p.engine_power_W * (1.0 / 3.6e6);  // Eq. 2.56
     return p;
   }
 
@@ -131,10 +134,10 @@ class Powertrain {
                double alpha_m) {
     const auto e = hhv::model::evaluate_at_wheel(model_, bsfc_, wheel_speed_rad_s,
                                                  wheel_torque_Nm, gearbox_ratio, alpha_m);
-    pump_torque_eff_ = e.pump_torque_efficiency;
     motor_torque_eff_ = e.motor_torque_efficiency;
-    pump_volumetric_eff_ = e.pump_volumetric_efficiency;
-    motor_volumetric_eff_ = e.motor_volumetric_efficiency;
+    const double sf = e.pump_volumetric_efficiency * e.motor_volumetric_efficiency *
+                      e.pump_torque_efficiency * e.motor_torque_efficiency;  // Eq. 2.25
+    loss_over_sf_ = (1.0 - sf) / sf;
     cache_valid_ = true;
     steps_since_refresh_ = 0;
     ++refreshes_;
@@ -146,11 +149,21 @@ class Powertrain {
   const hhv::model::BsfcPolynomial<double>& bsfc() const { return bsfc_; }
 
  private:
+  void set_gear_ratio(double gearbox_ratio) {
+    if (gearbox_ratio == gear_) return;
+    gear_ = gearbox_ratio;
+    inverse_gear_ = 1.0 / gearbox_ratio;
+    inverse_overall_ = 1.0 / (gearbox_ratio * model_.differential_ratio);
+  }
+
   PowertrainParams params_;
   const hhv::model::Calibration<double>& model_;
   hhv::model::BsfcPolynomial<double> bsfc_;
-  double pump_torque_eff_ = 1.0, motor_torque_eff_ = 1.0;
-  double pump_volumetric_eff_ = 1.0, motor_volumetric_eff_ = 1.0;
+  double psi_times_torque_Nm_;
+  double hydraulic_torque_Nm_;       ///< ξ2 P Vmmax
+  double gear_ = 0.0, inverse_gear_ = 1.0, inverse_overall_ = 1.0;
+  double motor_torque_eff_ = 1.0;    ///< ηtm of the last refresh
+  double loss_over_sf_ = 0.0;        ///< (1 − ηsηf)/(ηsηf) of the last refresh
   bool cache_valid_ = false;
   std::uint32_t steps_since_refresh_ = 0;
   std::uint64_t refreshes_ = 0;

@@ -16,6 +16,8 @@ struct VehicleParams {
   double drag_factor_kg_m = 0.0;    ///< ½ ρ Cd Ad (Eq. 2.4)
   double rolling_force_N = 0.0;     ///< Cr m g (Eq. 2.5)
   double grade_force_N = 0.0;       ///< m g sin β (Eq. 2.7)
+  double inverse_effective_mass_per_kg = 0.0;  ///< 1/(m + 2J/r²)
+  double inverse_wheel_radius_per_m = 0.0;     ///< 1/r
 
   /// Derives the constants from the model's calibration. Costs one sin().
   static VehicleParams from(const hhv::model::Calibration<double>& cal) {
@@ -28,6 +30,8 @@ struct VehicleParams {
     p.rolling_force_N =
         cal.rolling_resistance_coefficient * cal.vehicle_mass_kg * cal.gravity_m_s2;  // Eq. 2.5
     p.grade_force_N = cal.vehicle_mass_kg * cal.gravity_m_s2 * std::sin(cal.road_incline_rad);
+    p.inverse_effective_mass_per_kg = 1.0 / p.effective_mass_kg;
+    p.inverse_wheel_radius_per_m = 1.0 / r;
     return p;
   }
 };
@@ -46,7 +50,7 @@ struct VehicleStepWork {
 /// Result of one step.
 struct VehicleStep {
   double mean_speed_m_s = 0.0;  ///< (v0 + v1)/2, the speed the powertrain sees during the step
-  double accel_m_s2 = 0.0;      ///< (v1 − v0)/dt
+  double end_speed_m_s = 0.0;   ///< v1
   VehicleStepWork work;
 };
 
@@ -63,19 +67,20 @@ class Vehicle {
 
   /// Advances by `dt_s` with a drive torque (≥ 0) and a brake torque (≥ 0), both per driven wheel
   /// (Eq. 2.7 is per wheel; the axle carries two). Returns the mean speed, acceleration and work.
-  /// Cost: ~25 flops, at most one extra divide when the vehicle stops within the step.
+  /// Cost: ~25 flops; divides only when the vehicle stops within the step.
   VehicleStep step(double dt_s, double drive_torque_per_wheel_Nm, double brake_torque_per_wheel_Nm) {
-    const double r = params_.wheel_radius_m;
+    const double inv_r = params_.inverse_wheel_radius_per_m;
     const double m = params_.effective_mass_kg;
+    const double inv_m = params_.inverse_effective_mass_per_kg;
     const double v0 = q_(1);
-    const double f_drive = 2.0 * drive_torque_per_wheel_Nm / r;
+    const double f_drive = 2.0 * drive_torque_per_wheel_Nm * inv_r;
     const double f_aero = params_.drag_factor_kg_m * v0 * v0;  // Eq. 2.4 (v ≥ 0)
     const double f_grade = params_.grade_force_N;
     double f_roll = params_.rolling_force_N;
-    double f_brake = 2.0 * brake_torque_per_wheel_Nm / r;
+    double f_brake = 2.0 * brake_torque_per_wheel_Nm * inv_r;
     double v1 = 0.0;
     if (v0 > 0.0) {
-      v1 = v0 + (f_drive - f_aero - f_grade - f_roll - f_brake) / m * dt_s;  // Eq. 2.7
+      v1 = v0 + (f_drive - f_aero - f_grade - f_roll - f_brake) * inv_m * dt_s;  // Eq. 2.7
       if (v1 < 0.0) {
         // Stops within the step: the Coulomb forces only do the work that ends the motion.
         const double needed = f_drive - f_aero - f_grade + m * v0 / dt_s;
@@ -90,7 +95,7 @@ class Vehicle {
     } else {
       const double pushing = f_drive - f_grade;
       if (pushing > f_roll + f_brake) {
-        v1 = (pushing - f_roll - f_brake) / m * dt_s;  // breakaway
+        v1 = (pushing - f_roll - f_brake) * inv_m * dt_s;  // breakaway
       } else {
         f_roll = f_brake = 0.0;  // static: held at rest, no work
         v1 = 0.0;
@@ -98,7 +103,7 @@ class Vehicle {
     }
     VehicleStep out;
     out.mean_speed_m_s = 0.5 * (v0 + v1);
-    out.accel_m_s2 = (v1 - v0) / dt_s;
+    out.end_speed_m_s = v1;
     const double ds = out.mean_speed_m_s * dt_s;
     out.work.drive_J = f_drive * ds;
     out.work.aero_J = f_aero * ds;
@@ -112,8 +117,8 @@ class Vehicle {
 
   /// Vehicle speed, m/s. Costs O(1).
   double speed_m_s() const { return q_(1); }
-  /// Rear wheel speed ωw = vx / r (Eq. 2.6), rad/s. Costs one divide.
-  double wheel_speed_rad_s() const { return q_(1) / params_.wheel_radius_m; }
+  /// Rear wheel speed ωw = vx / r (Eq. 2.6), rad/s. Costs one multiply.
+  double wheel_speed_rad_s() const { return q_(1) * params_.inverse_wheel_radius_per_m; }
   /// Distance travelled, m. Costs O(1).
   double position_m() const { return q_(0); }
   /// Kinetic energy of the body and the two wheels, ½ (m + 2J/r²) v², J. Costs 3 flops.

@@ -1,0 +1,111 @@
+// Energy bookkeeping of the dynamic plant over whole cycles: fuel energy in equals engine and
+// drivetrain losses, aero, rolling, brakes, grade and kinetic energy within 0.5 %, and tracking.
+#include <gtest/gtest.h>
+
+#include "test_plant_support.hpp"
+
+namespace {
+
+using namespace hhv::plant;
+using namespace hhv::plant::testing;
+
+constexpr double kClosureLimitPct = 0.5;
+
+void expect_ledger_closes(const PlantSummary& s, const std::string& what) {
+  SCOPED_TRACE(what);
+  const EnergyLedger& e = s.energy;
+  // Every sink is exercised, so a lost term would show.
+  EXPECT_GT(e.fuel_J, 0.0);
+  EXPECT_GT(e.engine_loss_J, 0.0);
+  EXPECT_GT(e.aero_J, 0.0);
+  EXPECT_GT(e.rolling_J, 0.0);
+  EXPECT_GT(e.brake_J, 0.0);
+  EXPECT_GE(e.drivetrain_loss_J, -1e-6 * e.fuel_J);
+  EXPECT_LT(s.closure_error_pct, kClosureLimitPct);
+  EXPECT_LT(e.wheel_closure_error_pct(), kClosureLimitPct);
+  // The summary's fuel mass and the ledger's fuel energy agree (ΔHc of Table 3-4).
+  EXPECT_NEAR(e.fuel_J, s.fuel_g * 0.0122 * 3.6e6, 1e-9 * e.fuel_J);
+  // The engine's brake work is what the drivetrain passed on plus its loss.
+  EXPECT_NEAR(e.engine_brake_J, e.wheel_drive_J + e.drivetrain_loss_J, 1e-9 * e.fuel_J);
+}
+
+PlantSummary run_cycle(const hhv::sim::Cycle& cycle, std::optional<double> alpha) {
+  PlantCalibration cal;
+  cal.expect_controller = alpha.has_value();
+  Plant plant(cal, cycle);
+  run(plant, alpha ? constant_ecu(*alpha) : ScriptedEcu{});
+  EXPECT_TRUE(plant.finished());
+  return plant.summary();
+}
+
+TEST(PlantEnergy, ClosesOverEce15WithoutController) {
+  const auto s = run_cycle(hhv::sim::builtin_cycle("ECE15"), std::nullopt);
+  expect_ledger_closes(s, "ECE15");
+  EXPECT_NEAR(s.energy.drivetrain_loss_J, 0.0, 1e-9 * s.energy.fuel_J);  // α̂m = 0: ηeff = 1
+  EXPECT_NEAR(s.distance_m, 1013.0, 15.0);  // the cycle's published 1.013 km
+}
+
+TEST(PlantEnergy, ClosesOverNyccAndTracksTheSchedule) {
+  const auto cycle = epa_cycle("nycccol.txt");
+  if (!cycle) GTEST_SKIP() << "NYCC not found: set HHV_SHARED_DIR to the folder holding cycles/";
+  const auto s = run_cycle(*cycle, std::nullopt);
+  expect_ledger_closes(s, "NYCC");
+  // Stated bound (docs/plant.md): < 0.5 m/s rms and < 1 m/s max with α̂m = 0.
+  EXPECT_LT(s.speed_error_rms_mps, 0.5);
+  EXPECT_LT(s.speed_error_max_mps, 1.0);
+  EXPECT_GT(s.idle_fuel_g, 0.0);  // NYCC stands still for minutes: stops cost fuel
+}
+
+TEST(PlantEnergy, ClosesOverHwfet) {
+  const auto cycle = epa_cycle("hwycol.txt");
+  if (!cycle) GTEST_SKIP() << "HWFET not found: set HHV_SHARED_DIR to the folder holding cycles/";
+  const auto s = run_cycle(*cycle, std::nullopt);
+  expect_ledger_closes(s, "HWFET");
+  EXPECT_LT(s.speed_error_rms_mps, 0.5);
+  // 10.26 mi in the EPA schedule.
+  EXPECT_NEAR(s.distance_m / 1609.344, 10.26, 0.1);
+}
+
+TEST(PlantEnergy, ClosesWithAConstantMotorRatio) {
+  const auto s = run_cycle(hhv::sim::builtin_cycle("ECE15"), 0.3);
+  expect_ledger_closes(s, "ECE15, alpha 0.3");
+  EXPECT_GT(s.energy.drivetrain_loss_J, 0.0);  // the CVT now carries power, with losses
+  EXPECT_GT(s.model_evaluations, 0u);
+  EXPECT_EQ(s.command_timeouts, 0u);
+  const auto nycc = epa_cycle("nycccol.txt");
+  if (!nycc) GTEST_SKIP() << "NYCC not found: set HHV_SHARED_DIR to the folder holding cycles/";
+  expect_ledger_closes(run_cycle(*nycc, 0.15), "NYCC, alpha 0.15");
+}
+
+TEST(PlantEnergy, StandingStillBurnsIdleFuelOnly) {
+  const auto cycle = make_cycle("stand", {0.0, 30.0}, {0.0, 0.0});
+  const auto s = run_cycle(cycle, std::nullopt);
+  EXPECT_EQ(s.distance_m, 0.0);
+  EXPECT_NEAR(s.fuel_g, 30.0 * EngineParams{}.idle_fuel_rate_g_s, 1e-9);
+  EXPECT_NEAR(s.idle_fuel_g, s.fuel_g, 1e-9);
+  EXPECT_NEAR(s.energy.engine_loss_J, s.energy.fuel_J, 1e-6);
+}
+
+TEST(PlantEnergy, WotLimitsAnImpossibleAccelerationAndTheErrorIsReported) {
+  // 0 → 30 m/s in 3 s (10 m/s², four times what the Ranger can do), hold, stop.
+  const auto cycle = make_cycle("drag", {0.0, 3.0, 40.0, 60.0}, {0.0, 30.0, 30.0, 0.0});
+  PlantCalibration cal = no_controller_calibration();
+  Plant plant(cal, cycle);
+  const hhv::model::Calibration<double> m{};
+  bool limited = false;
+  run(plant, {}, [&](const StepRecord& r) {
+    if (r.torque_limited) limited = true;
+    // The delivered torque never exceeds what WOT allows through the drivetrain (the limit is
+    // taken at the internal step's starting speed: 1e-4 covers the speed gained within 1 ms).
+    ASSERT_LE(r.wheel_torque_Nm, r.max_wheel_torque_Nm + 1e-9);
+    ASSERT_LE(r.engine_torque_Nm, hhv::model::wot_torque_Nm(m, r.engine_speed_rad_s) * (1 + 1e-4));
+  });
+  const auto s = plant.summary();
+  EXPECT_TRUE(limited);
+  EXPECT_GT(s.torque_limited_s, 1.0);
+  EXPECT_GT(s.speed_error_max_mps, 5.0);  // not hidden
+  EXPECT_EQ(s.engine_over_wot_s, 0.0);
+  expect_ledger_closes(s, "drag");
+}
+
+}  // namespace
