@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
 # Writes the small seed corpus of the libFuzzer targets into tests/fuzz/corpus/<target>/ (committed):
-# lockstep frame scripts for the controller, encoded frames for the codec, cycle files for the parser.
+# lockstep frame scripts for the controller and the plant's command link, encoded frames for the
+# codec, cycle files for the parser.
 import pathlib
 import struct
 import sys
@@ -78,6 +79,15 @@ def main():
                                        b"Test Time, secs Target Speed, mph\n"
                                        b"0\t0\n1\t0\n2\t3.5\n3\t7.25\n4\t6\n")
     (cyc / "crlf_blank.txt").write_bytes(b"\"title\"\r\n\"t\",\"v\"\r\n0 0\r\n\r\n1.5 2e1\r\n")
+    pcl = out / "plant_command_link"
+    pcl.mkdir(parents=True, exist_ok=True)
+    rec = b""
+    for _ in range(30):  # op bits: 1 counter, 2 CRC, 3 echo = current step
+        rec += bytes([0b1110, 0x00, 8]) + payload("ECU_COMMAND", CmdValid=1, CmdMotorDisplacement=0.5)
+        rec += bytes([0b0110, 0x01, 8]) + payload("ECU_STATUS", EcuState=2)
+        rec += bytes([1])
+    rec += bytes([3]) + struct.pack("<H", 10) + bytes([0, 0x00, 8]) + bytes(8) + bytes([1])
+    (pcl / "lockstep_30_steps").write_bytes(rec)
     (cyc / "errors.txt").write_bytes(b"h\nh\n0\t0\n0\t1\n-1\tnan\n")
     return 0
 
