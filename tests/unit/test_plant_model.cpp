@@ -1,0 +1,114 @@
+// The plant's drivetrain against the thesis' model: with α̂m = 0 its engine operating points are
+// evaluate_at_wheel(…, 0) at the same wheel point; with α̂m > 0 the cached path agrees after refresh.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "hhv/model/model.hpp"
+#include "test_plant_support.hpp"
+
+namespace {
+
+using namespace hhv::plant;
+using namespace hhv::plant::testing;
+
+const hhv::model::Calibration<double> kCal{};
+
+void expect_rel(double actual, double expected, double rel, const char* what) {
+  EXPECT_NEAR(actual, expected, rel * (1.0 + std::fabs(expected))) << what;
+}
+
+TEST(PlantModel, PowertrainAtZeroMotorRatioIsTheConventionalVehicle) {
+  Powertrain pt(PowertrainParams{}, kCal);
+  const auto bsfc = hhv::model::scaled_bsfc_polynomial(kCal);
+  for (int gear = 1; gear <= 5; ++gear) {
+    const double xi = hhv::model::gear_ratio(kCal, gear);
+    for (double w : {0.0, 3.0, 15.0, 40.0, 90.0}) {
+      for (double tw : {1.0, 50.0, 200.0, 600.0, 1200.0}) {
+        const auto p = pt.operating_point(w, tw, xi, 0.0);
+        const auto e = hhv::model::evaluate_at_wheel(kCal, bsfc, w, tw, xi, 0.0);
+        expect_rel(p.engine_speed_rad_s, e.engine_speed_rad_s, 1e-13, "speed");
+        expect_rel(p.engine_torque_Nm, e.engine_torque_Nm, 1e-13, "torque");
+        expect_rel(p.engine_power_W, e.engine_power_W, 1e-13, "power");
+        expect_rel(p.fuel_map_g_s, e.fuel_rate_g_s, 1e-13, "fuel");
+        expect_rel(p.drivetrain_efficiency, e.drivetrain_efficiency, 1e-15, "eta_eff");
+      }
+    }
+  }
+}
+
+TEST(PlantModel, PowertrainWithMotorRatioAgreesWithTheModelAfterRefresh) {
+  const auto bsfc = hhv::model::scaled_bsfc_polynomial(kCal);
+  for (double alpha : {0.05, 0.2, 0.5, 0.9}) {
+    for (double w : {10.0, 30.0, 60.0}) {
+      for (double tw : {80.0, 300.0, 900.0}) {
+        Powertrain pt(PowertrainParams{}, kCal);  // fresh: the first loaded call refreshes
+        const double xi = 1.47;
+        const auto p = pt.operating_point(w, tw, xi, alpha);
+        const auto e = hhv::model::evaluate_at_wheel(kCal, bsfc, w, tw, xi, alpha);
+        EXPECT_EQ(pt.refreshes(), 1u);
+        expect_rel(p.engine_speed_rad_s, e.engine_speed_rad_s, 1e-12, "speed");
+        expect_rel(p.engine_torque_Nm, e.engine_torque_Nm, 1e-12, "torque");
+        expect_rel(p.engine_power_W, e.engine_power_W, 1e-12, "power");
+        expect_rel(p.fuel_map_g_s, e.fuel_rate_g_s, 1e-12, "fuel");
+        expect_rel(p.drivetrain_efficiency, e.drivetrain_efficiency, 1e-12, "eta_eff");
+        expect_rel(p.psi, e.psi, 1e-12, "psi");
+      }
+    }
+  }
+}
+
+TEST(PlantModel, NoPowerThroughTheCvtWithoutDriveTorque) {
+  Powertrain pt(PowertrainParams{}, kCal);
+  for (double tw : {0.0, -100.0}) {
+    const auto p = pt.operating_point(20.0, tw, 1.0, 0.6);
+    EXPECT_FALSE(p.loaded);
+    EXPECT_EQ(p.engine_power_W, 0.0);
+    EXPECT_EQ(p.drivetrain_efficiency, 1.0);
+    EXPECT_EQ(p.fuel_map_g_s, 0.0);
+    EXPECT_NEAR(p.engine_speed_rad_s, std::max(20.0 * kCal.differential_ratio, kCal.engine_min_speed_rad_s), 1e-12);
+  }
+}
+
+// Over a whole cycle with α̂m = 0: every loaded step's engine point is the model's at the plant's
+// wheel point and gear; the fuel is the model's unless the idle floor is higher.
+void expect_conventional_points(const hhv::sim::Cycle& cycle) {
+  Plant plant(no_controller_calibration(), cycle);
+  const auto bsfc = hhv::model::scaled_bsfc_polynomial(kCal);
+  const double idle = EngineParams{}.idle_fuel_rate_g_s;
+  std::size_t loaded = 0, above_idle = 0;
+  run(plant, {}, [&](const StepRecord& r) {
+    if (!(r.wheel_torque_Nm > 0.0)) {
+      ASSERT_EQ(r.engine_power_W, 0.0);
+      ASSERT_EQ(r.fuel_rate_g_s, idle);
+      return;
+    }
+    ++loaded;
+    const auto e = hhv::model::evaluate_at_wheel(kCal, bsfc, r.wheel_speed_rad_s, r.wheel_torque_Nm,
+                                                 hhv::model::gear_ratio(kCal, r.gear), 0.0);
+    ASSERT_NEAR(r.engine_speed_rad_s, e.engine_speed_rad_s, 1e-12 * e.engine_speed_rad_s) << r.step;
+    ASSERT_NEAR(r.engine_torque_Nm, e.engine_torque_Nm, 1e-12 * e.engine_torque_Nm) << r.step;
+    ASSERT_NEAR(r.engine_power_W, e.engine_power_W, 1e-12 * (1 + e.engine_power_W)) << r.step;
+    ASSERT_EQ(r.gear, hhv::model::gear_for_speed(kCal, r.time_s > 0 ? r.vehicle_speed_m_s - r.accel_m_s2 * 0.01 : 0.0));
+    if (r.idle_fuel) {
+      ASSERT_LE(e.fuel_rate_g_s, idle * (1 + 1e-12)) << r.step;
+    } else {
+      ++above_idle;
+      ASSERT_NEAR(r.fuel_rate_g_s, e.fuel_rate_g_s, 1e-12 * e.fuel_rate_g_s) << r.step;
+    }
+  });
+  EXPECT_GT(loaded, plant.total_steps() / 4);
+  EXPECT_GT(above_idle, loaded / 4);
+}
+
+TEST(PlantModel, Ece15EnginePointsAreTheModelsConventionalVehicle) {
+  expect_conventional_points(hhv::sim::builtin_cycle("ECE15"));
+}
+
+TEST(PlantModel, NyccEnginePointsAreTheModelsConventionalVehicle) {
+  const auto cycle = epa_cycle("nycccol.txt");
+  if (!cycle) GTEST_SKIP() << "NYCC not found: set HHV_SHARED_DIR to the folder holding cycles/";
+  expect_conventional_points(*cycle);
+}
+
+}  // namespace
