@@ -17,6 +17,9 @@ add_subdirectory(mcu)
 # Test tools: the CAN codec probe driven by tests/python/test_dbc_codec.py.
 add_subdirectory(tools)
 
+# Closed-loop tests (tests/loop): plant and controller on the loopback bus.
+add_subdirectory(loop)
+
 # Python tests (pytest) live in tests/python and tests/hil; each file is one CTest test.
 function(hhv_pytest name file)
   add_test(NAME ${name}

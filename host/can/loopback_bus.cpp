@@ -7,18 +7,20 @@
 
 namespace hhv::can {
 
-LoopbackHub::LoopbackHub(std::size_t queue_capacity)
-    : queue_capacity_(queue_capacity == 0 ? 1 : queue_capacity), clock_(&monotonic_us) {}
+LoopbackHub::LoopbackHub(std::size_t queue_capacity, Threading threading)
+    : queue_capacity_(queue_capacity == 0 ? 1 : queue_capacity),
+      threaded_(threading == Threading::shared),
+      clock_(&monotonic_us) {}
 
 std::unique_ptr<LoopbackEndpoint> LoopbackHub::connect() {
   std::unique_ptr<LoopbackEndpoint> endpoint(new LoopbackEndpoint(*this));
-  std::lock_guard lock(mutex_);
+  const auto guard = lock();
   endpoints_.push_back(endpoint.get());
   return endpoint;
 }
 
 void LoopbackHub::set_clock(std::function<std::uint64_t()> clock) {
-  std::lock_guard lock(mutex_);
+  const auto guard = lock();
   clock_ = clock ? std::move(clock) : std::function<std::uint64_t()>(&monotonic_us);
 }
 
@@ -27,13 +29,14 @@ void LoopbackHub::inject_error_frame(const Frame& error_class) {
 }
 
 std::size_t LoopbackHub::endpoint_count() const {
-  std::lock_guard lock(mutex_);
+  const auto guard = lock();
   return endpoints_.size();
 }
 
-bool LoopbackHub::deliver(const LoopbackEndpoint* sender, const Frame& frame, bool error_frame) {
-  std::lock_guard lock(mutex_);
+bool LoopbackHub::deliver(LoopbackEndpoint* sender, const Frame& frame, bool error_frame) {
+  const auto guard = lock();
   if (sender != nullptr && sender->shut_down_) return false;
+  if (sender != nullptr) ++sender->counters_.sent;
   const ReceivedFrame received{frame, clock_(), error_frame};
   for (LoopbackEndpoint* endpoint : endpoints_) {
     if (endpoint == sender || endpoint->shut_down_) continue;
@@ -42,29 +45,24 @@ bool LoopbackHub::deliver(const LoopbackEndpoint* sender, const Frame& frame, bo
       continue;
     }
     endpoint->queue_.push_back(received);
-    endpoint->ready_.notify_one();
+    if (threaded_) endpoint->ready_.notify_one();
   }
   return true;
 }
 
 void LoopbackHub::disconnect(LoopbackEndpoint* endpoint) {
-  std::lock_guard lock(mutex_);
+  const auto guard = lock();
   endpoints_.erase(std::remove(endpoints_.begin(), endpoints_.end(), endpoint), endpoints_.end());
 }
 
 LoopbackEndpoint::~LoopbackEndpoint() { hub_.disconnect(this); }
 
-bool LoopbackEndpoint::send(const Frame& frame) {
-  if (!hub_.deliver(this, frame, false)) return false;
-  std::lock_guard lock(hub_.mutex_);
-  ++counters_.sent;
-  return true;
-}
+bool LoopbackEndpoint::send(const Frame& frame) { return hub_.deliver(this, frame, false); }
 
 std::optional<ReceivedFrame> LoopbackEndpoint::receive(std::chrono::microseconds timeout) {
-  std::unique_lock lock(hub_.mutex_);
-  if (queue_.empty() && !shut_down_ && timeout.count() > 0) {
-    ready_.wait_for(lock, timeout, [this] { return !queue_.empty() || shut_down_; });
+  auto guard = hub_.lock();
+  if (queue_.empty() && !shut_down_ && timeout.count() > 0 && hub_.threaded_) {
+    ready_.wait_for(guard, timeout, [this] { return !queue_.empty() || shut_down_; });
   }
   if (queue_.empty() || shut_down_) return std::nullopt;
   ReceivedFrame received = queue_.front();
@@ -78,19 +76,19 @@ std::optional<ReceivedFrame> LoopbackEndpoint::receive(std::chrono::microseconds
 }
 
 void LoopbackEndpoint::shutdown() {
-  std::lock_guard lock(hub_.mutex_);
+  const auto guard = hub_.lock();
   shut_down_ = true;
   queue_.clear();
-  ready_.notify_all();
+  if (hub_.threaded_) ready_.notify_all();
 }
 
 BusCounters LoopbackEndpoint::counters() const {
-  std::lock_guard lock(hub_.mutex_);
+  const auto guard = hub_.lock();
   return counters_;
 }
 
 std::size_t LoopbackEndpoint::pending() const {
-  std::lock_guard lock(hub_.mutex_);
+  const auto guard = hub_.lock();
   return queue_.size();
 }
 

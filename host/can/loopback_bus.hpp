@@ -1,5 +1,5 @@
 // An in-process CAN bus for machines without SocketCAN: a hub with endpoints; a frame sent on
-// one endpoint is queued, in order, at every other endpoint. Deterministic; thread-safe.
+// one endpoint is queued, in order, at every other endpoint. Deterministic; thread-safe or not.
 #pragma once
 #include <condition_variable>
 #include <cstddef>
@@ -21,9 +21,16 @@ class LoopbackEndpoint;
 /// otherwise; lockstep runs pass their simulation time so traces are reproducible).
 class LoopbackHub {
  public:
+  /// Whether endpoints may be used from several threads.
+  enum class Threading {
+    shared,  ///< a mutex guards every call; receive() with a timeout blocks until a frame comes
+    single,  ///< one thread uses every endpoint: no locking, and receive() never blocks (nobody
+             ///< could send while it waited). The lockstep runner's mode: cheaper per frame.
+  };
+
   /// `queue_capacity`: frames an endpoint may hold unread before new ones are dropped (like a
   /// socket receive buffer); must be ≥ 1.
-  explicit LoopbackHub(std::size_t queue_capacity = 4096);
+  explicit LoopbackHub(std::size_t queue_capacity = 4096, Threading threading = Threading::shared);
   LoopbackHub(const LoopbackHub&) = delete;
   LoopbackHub& operator=(const LoopbackHub&) = delete;
   ~LoopbackHub() = default;  ///< every endpoint must be destroyed first
@@ -43,11 +50,17 @@ class LoopbackHub {
 
  private:
   friend class LoopbackEndpoint;
-  bool deliver(const LoopbackEndpoint* sender, const Frame& frame, bool error_frame);
+  bool deliver(LoopbackEndpoint* sender, const Frame& frame, bool error_frame);
   void disconnect(LoopbackEndpoint* endpoint);
+
+  /// A lock on mutex_ that is taken only when the hub is shared between threads.
+  std::unique_lock<std::mutex> lock() const {
+    return threaded_ ? std::unique_lock<std::mutex>(mutex_) : std::unique_lock<std::mutex>();
+  }
 
   mutable std::mutex mutex_;
   std::size_t queue_capacity_;
+  bool threaded_;
   std::function<std::uint64_t()> clock_;
   std::vector<LoopbackEndpoint*> endpoints_;
 };

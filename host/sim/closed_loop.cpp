@@ -3,6 +3,7 @@
 #include "sim/closed_loop.hpp"
 
 #include <cmath>
+#include <ctime>
 #include <memory>
 #include <vector>
 
@@ -23,6 +24,14 @@ using std::chrono::microseconds;
 
 double seconds_since(Clock::time_point start) {
   return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+// CPU time of this process, s (the runner is single-threaded, so this is the loop's own cost
+// even when other processes compete for the cores).
+double process_cpu_s() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + static_cast<double>(t.tv_nsec) * 1e-9;
 }
 
 control::Algorithm algorithm_of(ControllerMode mode) {
@@ -103,6 +112,7 @@ LoopResult run_loop(const Cycle& cycle, const LoopOptions& options, LoopSetup se
   std::vector<can::Frame> frames;
   frames.reserve(16);
   const auto start = Clock::now();
+  const double cpu_start = process_cpu_s();
   if (realtime) timer.start();
 
   while (!plant.finished()) {
@@ -175,8 +185,10 @@ LoopResult run_loop(const Cycle& cycle, const LoopOptions& options, LoopSetup se
     progress.update(record.time_s);
   }
   result.wall_s = seconds_since(start);
+  result.cpu_s = process_cpu_s() - cpu_start;
   result.plant = plant.summary();
   result.realtime_factor = result.wall_s > 0.0 ? result.plant.duration_s / result.wall_s : 0.0;
+  result.realtime_factor_cpu = result.cpu_s > 0.0 ? result.plant.duration_s / result.cpu_s : 0.0;
   if (realtime) result.jitter = timer.jitter();
 
   add_counters(result.frames, setup.plant_bus.counters());
@@ -223,7 +235,8 @@ plant::PlantSummary run_baseline(const Cycle& cycle, plant::PlantCalibration cal
 }
 
 LoopResult run_on_loopback(const Cycle& cycle, const LoopOptions& options) {
-  can::LoopbackHub hub;
+  // The runner drives both endpoints from this one thread: no locking needed.
+  can::LoopbackHub hub(4096, can::LoopbackHub::Threading::single);
   std::uint64_t sim_clock_us = 0;
   const bool lockstep = options.mode == RunMode::lockstep;
   if (lockstep) {

@@ -73,6 +73,8 @@ struct LoopResult {
   std::uint64_t cvt_active_steps = 0;  ///< plant steps whose actual α̂m was > 0
   double wall_s = 0.0;             ///< the closed-loop run's own wall time
   double realtime_factor = 0.0;    ///< simulated time / wall_s
+  double cpu_s = 0.0;              ///< CPU time the closed-loop run took (one thread)
+  double realtime_factor_cpu = 0.0;  ///< simulated time / cpu_s: the figure on a loaded machine
   double baseline_wall_s = 0.0;
   std::optional<JitterStats> jitter;  ///< real-time runs
   bool interrupted = false;        ///< stopped early by SIGINT/SIGTERM

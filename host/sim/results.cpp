@@ -84,6 +84,8 @@ nlohmann::json to_json(const LoopResult& r) {
                  {"error_frames", r.frames.error_frames}};
   j["wall_s"] = r.wall_s;
   j["realtime_factor"] = r.realtime_factor;
+  j["elapsed_cpu_s"] = r.cpu_s;
+  j["realtime_factor_cpu"] = r.realtime_factor_cpu;
   j["energy"] = energy_json(s);
   j["closure_error_pct"] = s.closure_error_pct;
   j["plant_bus"] = {{"command_timeouts", s.command_timeouts},
@@ -168,7 +170,8 @@ std::string to_text(const LoopResult& r) {
         << r.jitter->overruns << "\n";
   }
   out << "  wall time         " << fmt("%.3f s", r.wall_s)
-      << fmt(" (%.0f x real time)", r.realtime_factor) << "\n";
+      << fmt(" (%.0f x real time", r.realtime_factor)
+      << fmt("; CPU %.3f s", r.cpu_s) << fmt(", %.0f x)", r.realtime_factor_cpu) << "\n";
   return out.str();
 }
 
