@@ -20,14 +20,14 @@ from hhv_trace.trace import Trace
 
 
 def _rows(trace: Trace):
-    """(time, log ts, message name, sample index) for every accepted sample, in arrival order."""
+    """(log ts, time, message name, sample index) for every accepted sample, in log order."""
     def stream(name, mt):
         for i in range(mt.samples):
-            yield mt.sample_log_s[i], float(mt.t[i]), name, i
+            yield mt.sample_seq[i], mt.sample_log_s[i], float(mt.t[i]), name, i
 
     streams = [stream(name, mt) for name, mt in trace.messages.items() if mt.samples]
-    # log order; the time base does not reorder frames
-    return heapq.merge(*streams, key=lambda r: r[0])
+    # in the log's own order, whatever its timestamps say
+    return (r[1:] for r in heapq.merge(*streams, key=lambda r: r[0]))
 
 
 def _fmt(trace: Trace, msg_name: str, sig, value: float) -> str:

@@ -185,6 +185,8 @@ def plot_bsfc(trace, out_dir, written, skipped):
     er, et = spd[1], trq[1]
     n = min(er.size, et.size)
     er, et = er[:n], et[:n]
+    if n:  # one dot per distinct point on the bus' resolution: same picture, small file
+        er, et = np.unique(np.round(np.stack([er, et], axis=1), 1), axis=0).T
     ax.scatter(er, et, s=10, color="C3", alpha=0.4, edgecolors="none",
                label=f"operating points ({n} samples)")
     ax.plot([], [], color="0.45", lw=0.8, label="BSFC isolines, g/kWh (Eqs. 3.1–3.2)")

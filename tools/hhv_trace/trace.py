@@ -41,7 +41,10 @@ class MessageTrace:
     arrival_s: List[float] = field(default_factory=list)       # log timestamps of all frames
     sample_log_s: List[float] = field(default_factory=list)    # log timestamps of accepted ones
     sample_step: List[Optional[int]] = field(default_factory=list)  # sync step at acceptance
-    values: Dict[str, List[float]] = field(default_factory=dict)
+    sample_seq: List[int] = field(default_factory=list)        # position in the log (0, 1, ...)
+    values: Dict[str, np.ndarray] = field(default_factory=dict)  # per signal, set by _finish
+    signal_names: List[str] = field(default_factory=list)
+    rows: List[tuple] = field(default_factory=list)     # decoded values in signal_names order
 
     # filled in by Trace.finish():
     t: np.ndarray = None           # time base of accepted samples [s]
@@ -112,7 +115,7 @@ def load_trace(path: Path, db, progress: bool = True, dbc_path: Optional[Path] =
     sync_step: Optional[int] = None
     last_ts: Optional[float] = None
 
-    for msg in read_messages(Path(path), trace.problems, progress=progress):
+    for seq, msg in enumerate(read_messages(Path(path), trace.problems, progress=progress)):
         ts = float(msg.timestamp)
         if last_ts is not None and ts < last_ts:
             trace.timestamps_backwards += 1
@@ -149,22 +152,38 @@ def load_trace(path: Path, db, progress: bool = True, dbc_path: Optional[Path] =
         except Exception:
             mt.decode_errors += 1
             continue
-        for sig in dbc_msg.signals:
-            v = decoded.get(sig.name)
-            if v is None:
-                continue
-            v = float(v)
-            lo, hi = sig.minimum, sig.maximum
-            if (lo is not None and v < lo - 1e-9) or (hi is not None and v > hi + 1e-9):
-                mt.range_errors += 1
-            mt.values.setdefault(sig.name, []).append(v)
+        if not mt.signal_names:
+            mt.signal_names = [sig.name for sig in dbc_msg.signals]
+        try:
+            mt.rows.append(tuple(float(decoded[n]) for n in mt.signal_names))
+        except (KeyError, TypeError, ValueError):
+            mt.decode_errors += 1
+            continue
         if mt.name == SYNC_MESSAGE and SYNC_STEP_SIGNAL in decoded:
             sync_step = int(decoded[SYNC_STEP_SIGNAL])
         mt.sample_log_s.append(ts)
         mt.sample_step.append(sync_step)
+        mt.sample_seq.append(seq)
 
+    for mt in messages.values():
+        _columns(mt, db.get_message_by_name(mt.name))
     _finish(trace)
     return trace
+
+
+def _columns(mt: MessageTrace, dbc_msg) -> None:
+    """Turns the decoded rows into one float array per signal and counts out-of-range values."""
+    if not mt.rows:
+        return
+    table = np.asarray(mt.rows, dtype=float)
+    mt.rows = []
+    for j, sig in enumerate(dbc_msg.signals):
+        col = table[:, j]
+        if sig.minimum is not None:
+            mt.range_errors += int((col < sig.minimum - 1e-9).sum())
+        if sig.maximum is not None:
+            mt.range_errors += int((col > sig.maximum + 1e-9).sum())
+        mt.values[sig.name] = col
 
 
 def _finish(trace: Trace) -> None:
@@ -175,7 +194,7 @@ def _finish(trace: Trace) -> None:
     first_step = None
     if use_sync:
         trace.time_base = f"{SYNC_MESSAGE}.{SYNC_STEP_SIGNAL} x {step_s * 1000:g} ms"
-        first_step = min(int(s) for s in sync.values[SYNC_STEP_SIGNAL])
+        first_step = int(np.min(sync.values[SYNC_STEP_SIGNAL]))
     t0 = trace.first_log_s or 0.0
     end = 0.0
     sync_ts = np.asarray(sync.sample_log_s, dtype=float) if use_sync else None
@@ -197,7 +216,8 @@ def _finish(trace: Trace) -> None:
             if len(keep) != mt.samples:
                 mt.sample_log_s = [mt.sample_log_s[i] for i in keep]
                 mt.sample_step = [mt.sample_step[i] for i in keep]
-                mt.values = {k: [v[i] for i in keep] for k, v in mt.values.items()}
+                mt.sample_seq = [mt.sample_seq[i] for i in keep]
+                mt.values = {k: v[keep] for k, v in mt.values.items()}
             t = (np.asarray(mt.sample_step, dtype=float) - first_step) * step_s
         else:
             t = np.asarray(mt.sample_log_s, dtype=float) - t0
