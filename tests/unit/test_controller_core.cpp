@@ -154,11 +154,11 @@ TYPED_TEST(CoreTest, PredictionsAreTheModelAtTheCommandAndAtZero) {
   using Real = TypeParam;
   Core<Real> core;
   const ctl::Inputs<Real> in = engaging_inputs<Real>();
-  core.step(in);
-  for (int k = 0; k < 5; ++k) core.step(in);  // the command is ramping: 0.05 … 0.25
+  core.step(in);  // INIT → STANDBY
+  core.step(in);  // the command starts its rate-limited ramp towards α̂m* = 1
   const Real cmd = core.out.motor_displacement_command;
-  ASSERT_GT(cmd, Real(0.2));
-  ASSERT_LT(cmd, Real(0.3));
+  ASSERT_GT(cmd, Real(0));
+  ASSERT_LT(cmd, Real(1));
   const Real xi = model::gear_ratio(core.cal.model, 3);
   const auto at_cmd = model::evaluate_at_wheel(core.cal.model, core.bsfc, in.wheel_speed_rad_s,
                                                in.wheel_torque_demand_Nm, xi, cmd);

@@ -45,7 +45,9 @@ TYPED_TEST(Shaper, RateLimitBoundsEveryStepUpAndDown) {
     ++steps;
   }
   EXPECT_EQ(s.command, Real(1));
-  EXPECT_EQ(steps, 20) << "0 → 1 at 5/s in 10 ms steps";
+  const int full_stroke_steps = static_cast<int>(std::lround(1.0 / static_cast<double>(per_step)));
+  EXPECT_GE(full_stroke_steps, 2) << "the default rate limit is a limit";
+  EXPECT_EQ(steps, full_stroke_steps) << "0 → 1 at rate_limit_per_s in 10 ms steps";
   ShaperRequest<Real> off{};
   off.ramp_to_zero = false;
   off.allowed = false;
@@ -57,7 +59,7 @@ TYPED_TEST(Shaper, RateLimitBoundsEveryStepUpAndDown) {
     ++steps;
   }
   EXPECT_EQ(s.command, Real(0));
-  EXPECT_EQ(steps, 20);
+  EXPECT_EQ(steps, full_stroke_steps);
 }
 
 TYPED_TEST(Shaper, HysteresisStopsChatterWhereAThresholdWouldToggle) {

@@ -2,6 +2,8 @@
 // transition as seen on the bus (ECU_STATUS state, inactive reason, ECU_COMMAND validity).
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "hhv/control/supervisor.hpp"
 #include "test_controller_bus.hpp"
 
@@ -123,7 +125,10 @@ TEST(ControllerStates, ActiveToStandbyWhenDecelerating) {
   }
   EXPECT_EQ(rig.ctl.outputs().state, State::standby);
   EXPECT_EQ(rig.ctl.outputs().motor_displacement_command, 0.0);
-  EXPECT_EQ(active_steps, 19) << "ACTIVE while the rate limit (0.05 per step) brings 1 to 0";
+  const double per_step =
+      rig.ctl.calibration().rate_limit_per_s * rig.ctl.calibration().step_period_s;
+  EXPECT_EQ(active_steps, std::lround(1.0 / per_step) - 1)
+      << "ACTIVE while the rate limit brings 1 to 0";
   EXPECT_EQ(rig.ctl.counters().degraded_entries, 0U);
 }
 

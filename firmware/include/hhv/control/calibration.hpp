@@ -47,9 +47,11 @@ struct ControllerCalibration {
   /// DEGRADED → STANDBY after this many consecutive steps in which every input is valid.
   /// Default 10 (100 ms at 10 ms). Must be ≥ 1.
   std::uint32_t recovery_good_steps = 10;
-  /// Largest change of the α̂m command per second in STANDBY/ACTIVE (1/s). Default 5/s: the
-  /// full stroke 0 → 1 takes 0.2 s. Must be > 0.
-  Real rate_limit_per_s = Real(5);
+  /// Largest change of the α̂m command per second in STANDBY/ACTIVE (1/s). Default 20/s: the
+  /// full stroke 0 → 1 takes 50 ms (5 steps), no step command; between the ends the model's Η
+  /// has a deep valley, so a slower ramp costs fuel (the plant's servo slews at 5/s anyway;
+  /// docs/controller.md has the closed-loop figures). Must be > 0.
+  Real rate_limit_per_s = Real(20);
   /// Rate at which the command ramps to 0 in DEGRADED (1/s). Default 10/s (0.1 s from 1 to 0,
   /// the conventional vehicle by design, Eq. 2.38). Must be > 0.
   Real degraded_ramp_per_s = Real(10);
