@@ -98,6 +98,13 @@ class CvtLimiter {
     return c;
   }
 
+  /// True when the pressure P·α̂p at this point exceeds max_pressure_Pa (Eq. 2.61).
+  /// Cost: 3 flops.
+  bool over_pressure(double wheel_torque_Nm, double alpha) const {
+    return wheel_torque_Nm > 0.0 &&
+           (psi_times_torque_Nm_ * alpha + wheel_torque_Nm) * pump_ratio_per_Nm_ > pressure_ratio_cap_;
+  }
+
   /// The limits in use. Costs O(1).
   const CvtLimitParams& limits() const { return limits_; }
 

@@ -4,13 +4,12 @@
 
 namespace hhv::plant {
 
-CycleSample CycleReference::sample(double time_s) {
+CycleSample CycleReference::sample_slow(double abs_t) {
   const auto& t = cycle_.time_s;
   const auto& v = cycle_.speed_m_s;
   const std::size_t n = t.size();
   if (n == 0) return {};
   if (n == 1) return {v[0], 0.0};
-  const double abs_t = t.front() + time_s;
   if (abs_t <= t.front()) {
     segment_ = 0;
     // Before the start the schedule's first speed holds; the first segment's slope applies
@@ -26,6 +25,9 @@ CycleSample CycleReference::sample(double time_s) {
   if (slope_segment_ != segment_) {  // one divide per segment, not per sample
     slope_segment_ = segment_;
     slope_ = (v[segment_ + 1] - v[segment_]) / (t[segment_ + 1] - t[segment_]);
+    segment_start_s_ = t[segment_];
+    segment_end_s_ = t[segment_ + 1];
+    segment_speed_m_s_ = v[segment_];
   }
   return {v[segment_] + slope_ * (abs_t - t[segment_]), slope_};
 }

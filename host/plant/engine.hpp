@@ -14,8 +14,13 @@ struct EngineParams {
   /// Fuel flow at idle with no load, g/s. US DOE VTO Fact #861 (Argonne idle study, 2015):
   /// 0.16 gal/h for a 2.0 L and 0.39 gal/h for a 4.6 L gasoline engine; interpolated to the
   /// Ranger's 4.0 L V6, 0.337 gal/h = 1.276 L/h, at 718.95 kg/m³ (Table 3-4): 0.255 g/s.
-  /// The engine never burns less than this while it runs (no overrun fuel cut-off).
+  /// The engine burns this whenever it delivers no power (stops, coasting, braking: no overrun
+  /// fuel cut-off).
   double idle_fuel_rate_g_s = 0.255;
+  /// true: the idle rate is also the floor while the engine delivers power (a real engine at
+  /// light load burns more than at idle; the thesis' map gives less). false: while delivering
+  /// power the fuel is the map's alone, as in the thesis. Default true (docs/plant.md).
+  bool idle_floor_while_loaded = true;
 };
 
 /// The engine's operating point during one internal step.
@@ -65,15 +70,18 @@ class Engine {
   }
 
   /// Sets the operating point for one step of `dt_s` and integrates the fuel. `fuel_map_g_s` is
-  /// the map's ṁf = ge Πe (Eq. 2.56) at that point (0 when unloaded); the flow used is at least
-  /// the idle rate. Returns the state. Cost: ~10 flops.
+  /// the map's ṁf = ge Πe (Eq. 2.56) at that point (0 when unloaded). The flow is the idle rate
+  /// when the brake power is 0, else the map's (at least the idle rate when
+  /// idle_floor_while_loaded). Returns the state. Cost: ~10 flops.
   const EngineState& step(double dt_s, double speed_rad_s, double torque_Nm, double brake_power_W,
                           double bsfc_g_per_kWh, double fuel_map_g_s) {
     state_.speed_rad_s = speed_rad_s;
     state_.torque_Nm = torque_Nm;
     state_.brake_power_W = brake_power_W;
     state_.bsfc_g_per_kWh = bsfc_g_per_kWh;
-    state_.at_idle_floor = !(fuel_map_g_s > params_.idle_fuel_rate_g_s);
+    const bool unloaded = !(brake_power_W > 0.0);
+    state_.at_idle_floor = unloaded || (params_.idle_floor_while_loaded &&
+                                        !(fuel_map_g_s > params_.idle_fuel_rate_g_s));
     state_.fuel_rate_g_s = state_.at_idle_floor ? params_.idle_fuel_rate_g_s : fuel_map_g_s;
     state_.over_speed = speed_rad_s > model_.engine_max_speed_rad_s;
     // 1e-4: the drive limit is taken at the step's starting speed, the point at its mean speed.

@@ -129,6 +129,7 @@ void Plant::advance() {
   double max_wheel_torque = 0.0;
   EngineState engine_state = engine_.state();
   VehicleStep vstep{};
+  double last_drive_Nm = 0.0, last_wheel_speed = 0.0, last_alpha_eff = 0.0;
   for (std::uint32_t i = 0; i < substeps_; ++i) {
     const double t = t0 + static_cast<double>(i) * dt_s_;
     // 1. reference
@@ -145,9 +146,9 @@ void Plant::advance() {
     max_wheel_torque = powertrain_.max_wheel_torque_Nm(engine_.max_torque_Nm(engine_speed_est),
                                                        gearbox_ratio, alpha_now);
     // 3. driver
-    last_driver_ = driver_.step(dt_s_, ref, v0, max_wheel_torque);
-    const double drive_Nm = std::max(0.0, last_driver_.torque_request_Nm);
-    const double brake_Nm = std::max(0.0, -last_driver_.torque_request_Nm);
+    const DriverOutput drv = driver_.step(dt_s_, ref, v0, max_wheel_torque);
+    const double drive_Nm = std::max(0.0, drv.torque_request_Nm);
+    const double brake_Nm = std::max(0.0, -drv.torque_request_Nm);
     // 4. CVT limits and 5. actuator
     // The ceiling only matters while the swashplate is, or is asked to be, off zero.
     ceiling = (cmd.alpha_m > 0.0 || actuator_.position() > 0.0)
@@ -167,7 +168,9 @@ void Plant::advance() {
     // 7. powertrain: no power through the CVT without drive torque.
     const double alpha_eff = drive_Nm > 0.0 ? actuator_.position() : 0.0;
     last_point_ = powertrain_.operating_point(wheel_speed, drive_Nm, gearbox_ratio, alpha_eff);
-    last_cvt_ = cvt_.point(wheel_speed, drive_Nm, alpha_eff);
+    last_drive_Nm = drive_Nm;
+    last_wheel_speed = wheel_speed;
+    last_alpha_eff = alpha_eff;
     // 8. engine
     engine_state = engine_.step(dt_s_, last_point_.engine_speed_rad_s, last_point_.engine_torque_Nm,
                                 last_point_.engine_power_W, last_point_.bsfc_g_per_kWh,
@@ -185,16 +188,18 @@ void Plant::advance() {
     ledger_.rolling_J += vstep.work.rolling_J;
     ledger_.brake_J += vstep.work.brake_J;
     ledger_.grade_J += vstep.work.grade_J;
-    const double err = std::fabs(last_driver_.speed_error_m_s);
+    const double err = std::fabs(drv.speed_error_m_s);
     speed_error_sq_sum_ += err * err;
     speed_error_max_ = std::max(speed_error_max_, err);
     ++internal_steps_;
-    if (last_driver_.saturated_high) torque_limited_s_ += dt_s_;
-    if (last_cvt_.pressure_Pa > cal_.cvt_limits.max_pressure_Pa) pressure_over_max_s_ += dt_s_;
+    if (drv.saturated_high) torque_limited_s_ += dt_s_;
+    if (cvt_.over_pressure(drive_Nm, alpha_eff)) pressure_over_max_s_ += dt_s_;
+    if (i + 1 == substeps_) last_driver_ = drv;
     if (engine_state.over_wot) over_wot_s_ += dt_s_;
     if (engine_state.over_speed) over_speed_s_ += dt_s_;
   }
   ledger_.kinetic_end_J = vehicle_.kinetic_energy_J();
+  last_cvt_ = cvt_.point(last_wheel_speed, last_drive_Nm, last_alpha_eff);  // for record, sensors
   ++step_index_;
 
   // The row of this step: end-of-step state, instantaneous values of the last internal step.
