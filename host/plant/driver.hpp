@@ -16,8 +16,8 @@ struct DriverParams {
   double ki_Nm_per_m = 200.0;
   /// The integral term never exceeds this magnitude, N·m (a second, hard anti-windup bound).
   double integral_limit_Nm = 600.0;
-  /// Largest friction-brake torque per driven wheel, N·m: 0.8 g on the effective mass
-  /// (m + 2J/r²) at r = 0.305 m is ≈ 1.7 kN·m; 1600 is used.
+  /// Largest friction-brake torque per driven wheel, N·m: 2·1600/0.305 = 10.5 kN, ≈ 0.65 g on
+  /// the effective mass m + 2J/r² = 1626.6 kg.
   double max_brake_torque_Nm = 1600.0;
   /// Brake torque held per wheel while the schedule stands still (keeps the vehicle at rest).
   double standstill_hold_torque_Nm = 300.0;
