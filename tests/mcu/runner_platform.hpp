@@ -42,4 +42,8 @@ std::uint64_t cycle_counter_modulus() noexcept;
 /// Unit of the cycle counter, for the output header ("systick" or "ns").
 const char* cycle_counter_unit() noexcept;
 
+/// The stack's high-water mark and size in bytes (MCU: from the painted stack). Returns false
+/// when the platform cannot tell (host). Costs one scan of the unused stack on the MCU.
+bool stack_usage(std::uint32_t& used_bytes, std::uint32_t& size_bytes) noexcept;
+
 }  // namespace hhv::mcu::platform

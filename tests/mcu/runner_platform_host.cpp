@@ -53,4 +53,9 @@ std::uint64_t cycle_counter_modulus() noexcept { return 0; }
 
 const char* cycle_counter_unit() noexcept { return "ns"; }
 
+bool stack_usage(std::uint32_t& used_bytes, std::uint32_t& size_bytes) noexcept {
+  used_bytes = size_bytes = 0;
+  return false;
+}
+
 }  // namespace hhv::mcu::platform

@@ -189,6 +189,11 @@ int main(int argc, char** argv) {
       .text(" step=").integer(r.counters.step_records)
       .text(" dropped_tx=").integer(r.controller.dropped_frames())
       .text(" truncated_lines=").integer(r.out.truncated());
+  std::uint32_t stack_used = 0, stack_size = 0;
+  if (platform::stack_usage(stack_used, stack_size)) {
+    r.out.text(" stack_used_bytes=").integer(stack_used)
+        .text(" stack_size_bytes=").integer(stack_size);
+  }
   r.out.flush_out();
   if (r.out.lost() != 0U) {
     fail("output", 0, "the host did not take every output line (lines lost)",

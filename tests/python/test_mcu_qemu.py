@@ -22,6 +22,7 @@ BIN = pathlib.Path(os.environ.get("HHV_BIN", SOURCE / "build" / "bin"))
 M4F_BUILD = pathlib.Path(os.environ.get("HHV_M4F_BUILD", SOURCE / "build-m4f"))
 SHARED = pathlib.Path(os.environ.get("HHV_SHARED_DIR", SOURCE.parent / "shared"))
 IMAGE = M4F_BUILD / "bin" / "hhv_vector_runner.elf"
+SELFTEST = M4F_BUILD / "bin" / "hhv_port_selftest.elf"
 HOST_FLOAT = BIN / "hhv_vector_runner"
 HOST_DOUBLE = BIN / "hhv_vector_runner_double"
 NYCC = SHARED / "cycles" / "nycccol.txt"
@@ -73,7 +74,7 @@ def need_host():
                         "(cmake --build --preset default)")
 
 
-def qemu_command(vector_name, *args, icount=False, stdio_chardev=False):
+def qemu_command(vector_name, *args, icount=False, stdio_chardev=False, image=None):
     """The QEMU command line. -nographic alone puts a stdio chardev on the serial port, which
     makes QEMU's stdout non-blocking and lets semihosting writes fail on a full pipe; the
     runner then exits 3, but the harness avoids it with -serial null -monitor none."""
@@ -82,8 +83,8 @@ def qemu_command(vector_name, *args, icount=False, stdio_chardev=False):
         command += ["-serial", "null", "-monitor", "none"]
     if icount:
         command += ["-icount", "shift=0"]
-    return command + ["-semihosting-config", "enable=on,target=native", "-kernel", str(IMAGE),
-                      "-append", " ".join([vector_name, *args])]
+    return command + ["-semihosting-config", "enable=on,target=native", "-kernel",
+                      str(image or IMAGE), "-append", " ".join([vector_name, *args])]
 
 
 def run_mcu(workdir, vector_name, *args, icount=False):
@@ -287,7 +288,9 @@ def test_frame_records_are_read_alike_on_mcu_and_host(tmp_path):
     mcu = run_mcu(tmp_path, "frames.txt")
     host = run_host(HOST_FLOAT, tmp_path / "frames.txt")
     assert mcu.returncode == 0 and host.returncode == 0
-    assert mcu.stdout == host.stdout
+    # Identical but for the MCU's stack report at the end of the last line.
+    assert mcu.stdout.splitlines()[:-1] == host.stdout.splitlines()[:-1]
+    assert mcu.stdout.splitlines()[-1].startswith(host.stdout.splitlines()[-1] + " stack_used")
     rx = parse_output(mcu.stdout)
     assert [r["frame"] for r in rx] == [
         "123#DEADBEEF", "7FF#", "001#0102030405060708", "100#0000000000000000", "100#00"]
@@ -350,6 +353,47 @@ def test_mcu_exit_status_and_error_line_come_through_qemu(tmp_path):
     assert result.returncode == 2 and "cannot open the vector file" in result.stderr
     (tmp_path / "good.txt").write_text("hhv-vector 1\n0 eval 1 0 0.5\n")
     assert run_mcu(tmp_path, "good.txt").returncode == 0
+
+
+SELFTEST_CASES = [
+    ("init", 0, ""),          # .data copied, .bss zeroed, constructors run
+    ("float", 0, ""),         # the FPU is on before main (else UsageFault/NOCP -> 131)
+    ("exit 0", 0, ""),
+    ("exit 77", 77, ""),      # QEMU's exit code is main's status
+    ("exit 255", 255, ""),
+    ("stack", 0, ""),         # the painted stack gives a plausible high-water mark
+    ("recurse 20", 210, ""),  # ~11 KiB of stack: fine
+    ("recurse 30", 4, "stack overflow"),     # ~16.5 KiB: the guard band is written
+    ("recurse 400", 131, "exception 03"),    # run-away: HardFault, still a clean exit
+    ("udf", 131, "exception 03"),            # undefined instruction -> HardFault -> 128 + 3
+    ("", 2, "usage: port_selftest"),
+]
+
+
+@pytest.mark.parametrize("case,status,message", SELFTEST_CASES)
+def test_port_startup_exit_and_fault_paths(tmp_path, case, status, message):
+    """The port's self-test image: what startup.c and mps2_an386.ld promise, one case a run."""
+    need_image()
+    if not SELFTEST.exists():
+        pytest.skip(f"{SELFTEST} is missing: build the cortex-m4f preset")
+    command = qemu_command(case, image=SELFTEST)
+    result = subprocess.run(command, cwd=tmp_path, capture_output=True, text=True,
+                            timeout=QEMU_TIMEOUT_S, stdin=subprocess.DEVNULL)
+    assert result.returncode == status, result.stderr
+    if message:
+        assert message in result.stderr
+    else:
+        assert result.stderr == ""
+
+
+def test_runner_reports_its_stack_high_water_mark(tmp_path):
+    need_image()
+    write(tmp_path / "vector.txt", make_vector.hard_point_records(0))
+    result = run_mcu(tmp_path, "vector.txt")
+    end = result.stdout.splitlines()[-1]
+    fields = dict(f.split("=") for f in end.split()[2:])
+    used, size = int(fields["stack_used_bytes"]), int(fields["stack_size_bytes"])
+    assert 0 < used < size // 2, end  # the firmware's rules keep the stack small
 
 
 def test_lost_output_is_never_silent(tmp_path):

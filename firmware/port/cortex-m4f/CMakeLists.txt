@@ -1,5 +1,5 @@
-# The Cortex-M4F test image for QEMU mps2-an386: startup, linker script and the vector runner
-# (tests/mcu/vector_runner.cpp, Real=float) over raw semihosting; prints its size when built.
+# Cortex-M4F images for QEMU mps2-an386: the vector runner (tests/mcu/vector_runner.cpp,
+# Real=float, raw semihosting; its size printed when built) and the port's self-test image.
 enable_language(C)
 
 set(HHV_RUNNER_DIR ${PROJECT_SOURCE_DIR}/tests/mcu)
@@ -28,3 +28,15 @@ target_link_options(hhv_vector_runner_m4f PRIVATE
 add_custom_command(TARGET hhv_vector_runner_m4f POST_BUILD
   COMMAND ${CMAKE_SIZE} $<TARGET_FILE:hhv_vector_runner_m4f>
   VERBATIM)
+
+# The port's self-test (start-up, linker script, exit and fault paths); tests/python/test_mcu_qemu.py.
+add_executable(hhv_port_selftest ${CMAKE_CURRENT_SOURCE_DIR}/startup.c
+                                 ${CMAKE_CURRENT_SOURCE_DIR}/port_selftest.c)
+set_target_properties(hhv_port_selftest PROPERTIES
+  OUTPUT_NAME hhv_port_selftest SUFFIX .elf
+  RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin
+  LINK_DEPENDS ${HHV_M4F_LINKER_SCRIPT})
+target_include_directories(hhv_port_selftest PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_options(hhv_port_selftest PRIVATE -Wall -Wextra -Werror)
+target_link_options(hhv_port_selftest PRIVATE
+  --specs=rdimon.specs -nostartfiles -T${HHV_M4F_LINKER_SCRIPT})

@@ -8,9 +8,10 @@ MEMORY
   RAM  (rwx) : ORIGIN = 0x20000000, LENGTH = 4M   /* ZBT SSRAM 2&3 */
 }
 
-/* The stack sits at the bottom of RAM and grows down towards 0x1FFFFFFF, which is unmapped:
- * an overflow faults (QEMU stops with a non-zero status) instead of corrupting .bss.
- * The image has no heap. */
+/* The stack sits at the bottom of RAM and grows down towards 0x1FFFFFFF, so an overflow
+ * runs off the end of RAM instead of into .data/.bss. (QEMU's mps2 reads zero and ignores
+ * writes there rather than faulting, so start-up paints the stack and reports an overflow at
+ * exit: see startup.c.) The image has no heap. */
 HHV_STACK_BYTES = 16K;
 
 SECTIONS
@@ -55,6 +56,7 @@ SECTIONS
   .stack (NOLOAD) :
   {
     . = ALIGN(8);
+    __stack_bottom = .;
     . += HHV_STACK_BYTES;
     . = ALIGN(8);
     __stack_top = .;

@@ -4,6 +4,7 @@
 
 #include "runner_platform.hpp"
 #include "semihosting.h"
+#include "stack_usage.h"
 
 namespace hhv::mcu::platform {
 namespace {
@@ -82,5 +83,11 @@ std::uint64_t read_cycle_counter() noexcept { return kSysTickMax - syst_cvr(); }
 std::uint64_t cycle_counter_modulus() noexcept { return std::uint64_t{kSysTickMax} + 1U; }
 
 const char* cycle_counter_unit() noexcept { return "systick"; }
+
+bool stack_usage(std::uint32_t& used_bytes, std::uint32_t& size_bytes) noexcept {
+  used_bytes = hhv_stack_used_bytes();
+  size_bytes = hhv_stack_size_bytes();
+  return true;
+}
 
 }  // namespace hhv::mcu::platform

@@ -42,13 +42,16 @@ static inline uintptr_t hhv_semihosting_call(uintptr_t op, uintptr_t arg) {
 
 /* Ends the program with `status` as QEMU's exit code: SYS_EXIT_EXTENDED with
  * ADP_Stopped_ApplicationExit and the status; if the host lacks it, SYS_EXIT (status 0 or 1).
- * Does not return. */
+ * The parameter block is static, not on the stack, so a fault handler can exit after a stack
+ * overflow. Does not return. */
 static inline void hhv_semihosting_exit(int status) __attribute__((noreturn));
 static inline void hhv_semihosting_exit(int status) {
   if (status == 0) {
     hhv_semihosting_call(HHV_SYS_EXIT, HHV_ADP_STOPPED_APPLICATION_EXIT);
   } else {
-    uintptr_t block[2] = {HHV_ADP_STOPPED_APPLICATION_EXIT, (uintptr_t)(uint32_t)status};
+    static uintptr_t block[2];
+    block[0] = HHV_ADP_STOPPED_APPLICATION_EXIT;
+    block[1] = (uintptr_t)(uint32_t)status;
     hhv_semihosting_call(HHV_SYS_EXIT_EXTENDED, (uintptr_t)block);
     hhv_semihosting_call(HHV_SYS_EXIT, HHV_ADP_STOPPED_RUNTIME_ERROR_UNKNOWN);
   }

@@ -1,12 +1,14 @@
 /* Start-up of the Cortex-M4F test image on QEMU's mps2-an386: vector table, reset handler
- * (FPU on, .data copied, .bss zeroed, static constructors, main(argc, argv), semihosting exit). */
+ * (FPU on, .data/.bss, stack paint, constructors, main(argc, argv), semihosting exit). */
 #include <stddef.h>
 #include <stdint.h>
 
 #include "semihosting.h"
+#include "stack_usage.h"
 
 /* Symbols of the linker script mps2_an386.ld. */
 extern uint32_t __stack_top;
+extern uint32_t __stack_bottom;
 extern uint32_t __data_load_start;
 extern uint32_t __data_start;
 extern uint32_t __data_end;
@@ -55,6 +57,29 @@ static int hhv_read_command_line(void) {
   return argc;
 }
 
+/* Pattern in every unused stack word; the lowest word overwritten marks the high-water mark. */
+#define HHV_STACK_PAINT 0x5AC3A55Au
+/* Exit status when a word of the guard band (the stack's lowest 1 KiB) was overwritten. */
+#define HHV_STATUS_STACK_OVERFLOW 4
+#define HHV_STACK_GUARD_WORDS 256u
+
+/* Fills the stack from its bottom up to 64 bytes below the current stack pointer. */
+static void hhv_paint_stack(void) {
+  uint32_t* sp;
+  __asm__ volatile("mov %0, sp" : "=r"(sp));
+  for (uint32_t* p = &__stack_bottom; p < sp - 16; ++p) *p = HHV_STACK_PAINT;
+}
+
+uint32_t hhv_stack_used_bytes(void) {
+  const uint32_t* p = &__stack_bottom;
+  while (p < &__stack_top && *p == HHV_STACK_PAINT) ++p;
+  return (uint32_t)((uintptr_t)&__stack_top - (uintptr_t)p);
+}
+
+uint32_t hhv_stack_size_bytes(void) {
+  return (uint32_t)((uintptr_t)&__stack_top - (uintptr_t)&__stack_bottom);
+}
+
 void hhv_reset_handler(void) {
   /* The FPU first: any VFP instruction before this faults (UsageFault/NOCP). */
   HHV_SCB_CPACR |= (0xFu << 20);
@@ -62,12 +87,25 @@ void hhv_reset_handler(void) {
 
   for (uint32_t *src = &__data_load_start, *dst = &__data_start; dst < &__data_end;) *dst++ = *src++;
   for (uint32_t* dst = &__bss_start; dst < &__bss_end;) *dst++ = 0u;
+  hhv_paint_stack();
 
   for (hhv_init_function* f = __preinit_array_start; f < __preinit_array_end; ++f) (*f)();
   for (hhv_init_function* f = __init_array_start; f < __init_array_end; ++f) (*f)();
 
   const int argc = hhv_read_command_line();
-  hhv_semihosting_exit(main(argc, hhv_argv));
+  const int status = main(argc, hhv_argv);
+  /* Best effort without an MPU: a frame larger than the band, or a run-away stack that wraps
+   * around the address space, can pass it untouched (docs/mcu.md). */
+  int overflowed = 0;
+  for (uint32_t i = 0; i < HHV_STACK_GUARD_WORDS; ++i) {
+    if ((&__stack_bottom)[i] != HHV_STACK_PAINT) overflowed = 1;
+  }
+  if (overflowed) {
+    hhv_semihosting_write0("hhv image: stack overflow (its lowest 1 KiB was written); "
+                           "enlarge HHV_STACK_BYTES in mps2_an386.ld or use less stack\n");
+    hhv_semihosting_exit(HHV_STATUS_STACK_OVERFLOW);
+  }
+  hhv_semihosting_exit(status);
 }
 
 /* Every other exception: say which one on the debug console and exit with 128 + its number,
