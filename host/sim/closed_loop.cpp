@@ -3,6 +3,7 @@
 #include "sim/closed_loop.hpp"
 
 #include <cmath>
+#include <cstdio>
 #include <ctime>
 #include <memory>
 #include <vector>
@@ -104,6 +105,10 @@ LoopResult run_loop(const Cycle& cycle, const LoopOptions& options, LoopSetup se
   // The plant waits for the controller only on a real bus with a controller somewhere.
   const bool plant_waits = !setup.synchronous && calibration.expect_controller;
   const bool realtime = options.mode == RunMode::realtime;
+  constexpr std::uint32_t kLostAfterMisses = 3;
+  constexpr std::int64_t kLostWaitUs = 1000;
+  std::uint32_t misses = 0;
+  bool ecu_lost = false;
 
   StopSignal stop_guard;
   Progress progress("hhv " + std::string(to_string(options.mode)) + " " + cycle.name,
@@ -157,8 +162,13 @@ LoopResult run_loop(const Cycle& cycle, const LoopOptions& options, LoopSetup se
       }
     } else if (plant_waits) {
       const bool first = plant.step_index() == 0 && options.wait_ecu.count() > 0;
-      const std::uint64_t give_up = can::monotonic_us() +
-          static_cast<std::uint64_t>(first ? options.wait_ecu.count() : options.ecu_timeout.count());
+      // A controller that missed kLostAfterMisses steps in a row is "lost": later steps wait
+      // only kLostWaitUs for it (enough on a local bus to pick it up again when it comes back)
+      // so a silent controller cannot stretch the run to steps × ecu_timeout.
+      const std::int64_t wait_us = first ? options.wait_ecu.count()
+                                   : ecu_lost ? std::min<std::int64_t>(kLostWaitUs, options.ecu_timeout.count())
+                                              : options.ecu_timeout.count();
+      const std::uint64_t give_up = can::monotonic_us() + static_cast<std::uint64_t>(wait_us);
       std::uint64_t resend_at = can::monotonic_us() + static_cast<std::uint64_t>(options.ecu_timeout.count());
       while (!plant.command_received_for_current_step() && !StopSignal::requested()) {
         const std::uint64_t now = can::monotonic_us();
@@ -174,6 +184,22 @@ LoopResult run_loop(const Cycle& cycle, const LoopOptions& options, LoopSetup se
         if (received) plant_take(plant, *received);
       }
       while (auto received = plant_bus->receive(microseconds(0))) plant_take(plant, *received);
+      if (plant.command_received_for_current_step()) {
+        if (ecu_lost) {
+          std::fprintf(stderr, "hhv: the controller answers again at t = %.2f s\n",
+                       static_cast<double>(sim_us) * 1e-6);
+        }
+        misses = 0;
+        ecu_lost = false;
+      } else if (++misses == kLostAfterMisses) {
+        ecu_lost = true;
+        ++result.ecu_lost_episodes;
+        std::fprintf(stderr,
+                     "hhv: no command from the controller for %u steps (t = %.2f s): going on "
+                     "with alpha_m = 0, waiting %.1f ms per step for it to come back\n",
+                     kLostAfterMisses, static_cast<double>(sim_us) * 1e-6,
+                     static_cast<double>(std::min<std::int64_t>(kLostWaitUs, options.ecu_timeout.count())) / 1000.0);
+      }
     } else {
       while (auto received = plant_bus->receive(microseconds(0))) plant_take(plant, *received);
     }
@@ -289,11 +315,13 @@ EcuNodeResult run_ecu_node(const EcuNodeOptions& options, can::Bus& raw_bus) {
     return static_cast<double>(sim_now_us) * 1e-6 >= options.silent_after_s;
   };
   // Sim time of the step a frame belongs to: sensor frames precede their PLANT_SYNC.
+  bool plant_ended = false;  // an END_OF_CYCLE PLANT_SYNC went by (seen even while silent)
   auto note_sync = [&](const can::ReceivedFrame& received) {
     if (received.error_frame || received.frame.id != can::ids::kPlantSync) return;
     can::PlantSync<double> sync{};
     if (can::decode(received.frame, sync) == can::Status::ok) {
       sim_now_us = std::uint64_t{sync.sync_step} * period_us;
+      if (sync.sync_phase == can::SyncPhase::end_of_cycle) plant_ended = true;
     }
   };
   auto ended = [&] {
@@ -316,7 +344,13 @@ EcuNodeResult run_ecu_node(const EcuNodeOptions& options, can::Bus& raw_bus) {
       if (!received) continue;
       last_frame_us = can::monotonic_us();
       note_sync(*received);
-      if (silent()) continue;  // test hook: deaf and mute from here on
+      if (silent()) {  // test hook: deaf and mute from here on, until the plant's last step
+        if (plant_ended) {
+          result.end_of_cycle = true;
+          break;
+        }
+        continue;
+      }
       ecu.on_frame(*received, sim_now_us);
       if (ecu.sync_pending()) {
         result.saw_plant = true;
@@ -343,7 +377,7 @@ EcuNodeResult run_ecu_node(const EcuNodeOptions& options, can::Bus& raw_bus) {
       }
       if (ecu.sync_pending()) result.saw_plant = true;
       if (!silent()) ecu.step(can::monotonic_us());
-      if (ended()) {
+      if (ended() || (silent() && plant_ended)) {
         result.end_of_cycle = true;
         break;
       }

@@ -78,6 +78,9 @@ struct LoopResult {
   double baseline_wall_s = 0.0;
   std::optional<JitterStats> jitter;  ///< real-time runs
   bool interrupted = false;        ///< stopped early by SIGINT/SIGTERM
+  /// Real bus, lockstep: times the controller missed 3 steps in a row (then each step waits
+  /// only 1 ms for it until it answers again; a notice goes to stderr both ways).
+  std::uint64_t ecu_lost_episodes = 0;
 };
 
 /// Runs plant and controller in this process on an in-process loopback bus. In lockstep the

@@ -121,6 +121,7 @@ nlohmann::json to_json(const LoopResult& r) {
                 {"transmit_failures", e.transmit_failures}};
   }
   if (r.jitter) j["jitter"] = to_json(*r.jitter);
+  j["ecu_lost_episodes"] = r.ecu_lost_episodes;
   j["interrupted"] = r.interrupted;
   return j;
 }
