@@ -59,12 +59,25 @@ OPTIMISE_FLOAT_VS_DOUBLE = {
 }
 
 
+def image_is_stale():
+    """True when ninja would rebuild something in the cortex-m4f build tree (a dry run)."""
+    ninja = shutil.which("ninja")
+    if ninja is None or not (M4F_BUILD / "build.ninja").exists():
+        return False
+    dry = subprocess.run([ninja, "-C", str(M4F_BUILD), "-n"], capture_output=True, text=True,
+                         timeout=60)
+    return dry.returncode == 0 and "no work to do" not in dry.stdout
+
+
 def need_image():
     if not IMAGE.exists():
         pytest.skip(f"{IMAGE} is missing: build it with "
                     "'cmake --preset cortex-m4f && cmake --build --preset cortex-m4f'")
     if shutil.which(QEMU) is None:
         pytest.skip(f"{QEMU} is not installed (Debian package qemu-system-arm; tools/setup.sh)")
+    if image_is_stale():
+        pytest.fail(f"{IMAGE} is out of date with its sources (ninja -n has work): comparing it "
+                    "with the host build would be meaningless; run 'cmake --build --preset cortex-m4f'")
 
 
 def need_host():
