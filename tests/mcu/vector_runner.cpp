@@ -4,7 +4,8 @@
 // Usage: hhv_vector_runner VECTOR [--cycles]
 // Real is HHV_RUNNER_REAL (float on the MCU and in build/bin/hhv_vector_runner, double in
 // build/bin/hhv_vector_runner_double). Exit status: 0 done, 2 bad usage or bad vector,
-// 3 output lost (the host did not take every line written).
+// 3 output lost (the host did not take every line written); the MCU image's start-up adds
+// 4 (stack overflow) and 128 + n (exception n), see firmware/port/cortex-m4f/startup.c.
 #include <cstdint>
 #include <cstring>
 
