@@ -40,7 +40,7 @@ Command add_ecu_command(CLI::App& app) {
       ->capture_default_str();
   sub->add_option("--idle-timeout-s", opt->idle_timeout_s,
                   "Stop when no frame arrived for this long")
-      ->check(CLI::PositiveNumber)
+      ->check(finite_between(0.0, 86400.0))  // at most a day
       ->capture_default_str();
   sub->add_option("--trace", opt->trace, "Write every frame sent and received to a candump log");
   sub->add_flag("--json", opt->json, "Print the result as one JSON object");

@@ -44,11 +44,11 @@ Command add_plant_command(CLI::App& app) {
   sub->add_option("--ecu-timeout-ms", opt->ecu_timeout_ms,
                   "Lockstep: how long each step waits for the ECU's command before falling back "
                   "to alpha_m = 0 (counted)")
-      ->check(CLI::PositiveNumber)
+      ->check(finite_between(0.0, 3.6e6))  // at most an hour
       ->capture_default_str();
   sub->add_option("--wait-ecu-s", opt->wait_ecu_s,
                   "Lockstep: how long the first step waits for the ECU to appear (0 = no wait)")
-      ->check(CLI::NonNegativeNumber)
+      ->check(finite_between(0.0, 86400.0, true))  // at most a day
       ->capture_default_str();
   sub->add_option("--trace", opt->trace, "Write every frame sent and received to a candump log");
   sub->add_option("--csv", opt->csv, "Write one row per control step to this CSV file");

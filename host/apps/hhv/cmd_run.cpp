@@ -57,7 +57,7 @@ Command add_run_command(CLI::App& app) {
   sub->add_flag("--no-progress", opt->no_progress, "No progress line on the terminal");
   sub->add_option("--ecu-timeout-ms", opt->ecu_timeout_ms,
                   "On a SocketCAN bus in lockstep: how long a step waits for the command")
-      ->check(CLI::PositiveNumber)
+      ->check(finite_between(0.0, 3.6e6))  // at most an hour
       ->capture_default_str();
   // Test hook: the in-process controller goes silent from this simulation time on.
   sub->add_option("--ecu-silent-after-s", opt->ecu_silent_after_s)->group("");
