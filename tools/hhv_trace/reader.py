@@ -191,7 +191,8 @@ def read_messages(path: Path, problems: ReadProblems, progress: bool = True) -> 
             pass
     finally:
         can_logger.removeHandler(handler)
-        can_logger.propagate, _ = saved[0], can_logger.setLevel(saved[1])
+        can_logger.propagate = saved[0]
+        can_logger.setLevel(saved[1])
         if counter is not None:
             try:
                 counter.close()
