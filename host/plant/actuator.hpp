@@ -19,6 +19,10 @@ struct ActuatorParams {
 /// [0, ceiling]. State: the actual ratio α̂m.
 class Actuator {
  public:
+  /// Distance to the target below which the swashplate is at the target (1 % of the DBC's
+  /// 1e-4 resolution of MotorSwashRatio).
+  static constexpr double kSettle = 1e-6;
+
   /// Prepares a fixed step of `dt_s`. Costs one exp().
   Actuator(const ActuatorParams& params, double dt_s)
       : params_(params),
@@ -32,6 +36,9 @@ class Actuator {
     const double target = std::clamp(command, 0.0, 1.0);
     const double delta = std::clamp((target - position_) * lag_factor_, -max_delta_, max_delta_);
     double next = position_ + delta;
+    // The exponential approach never ends: within kSettle of the target it has arrived (so a
+    // released swashplate reaches exactly 0, not a denormal that keeps the CVT "engaged").
+    if (std::fabs(target - next) < kSettle) next = target;
     const double top = std::clamp(ceiling, 0.0, 1.0);
     const bool clipped = next > top;
     if (clipped) next = top;

@@ -134,8 +134,21 @@ TEST(PlantActuator, CeilingClipsAndCommandIsClamped) {
   EXPECT_FALSE(a.step(-3.0, 1.0));  // negative commands (accumulator) → 0
   EXPECT_DOUBLE_EQ(a.position(), 0.0);
   for (int i = 0; i < 5000; ++i) a.step(7.0, 1.0);
-  EXPECT_NEAR(a.position(), 1.0, 1e-9);  // commands above 1 act as 1
-  EXPECT_LE(a.position(), 1.0);
+  EXPECT_EQ(a.position(), 1.0);  // commands above 1 act as 1; the lag settles exactly
+}
+
+TEST(PlantActuator, ReleasedSwashplateSettlesAtExactlyZero) {
+  ActuatorParams p;
+  Actuator a(p, 0.001);
+  a.set_position(0.3);
+  int steps = 0;
+  while (a.position() > 0.0 && steps < 100000) {
+    a.step(0.0, 1.0);
+    ++steps;
+  }
+  EXPECT_EQ(a.position(), 0.0);
+  // 0.3 at the rate limit (60 ms), then the lag from 5·τ·rate … down to 1e-6: well under 1 s.
+  EXPECT_LT(steps, 1000);
 }
 
 // --------------------------------------------------------------------------------------- vehicle
