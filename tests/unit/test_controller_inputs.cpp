@@ -183,6 +183,32 @@ INSTANTIATE_TEST_SUITE_P(EveryInput, InputTimeout,
                            return std::string(hhv::control::to_string(p.param));
                          });
 
+TEST(ControllerInputs, FloatControllerSeesTheSameFailuresAndTimeouts) {
+  // The ECU's instantiation: a CRC error, a repeated counter, a range fault, then a timeout.
+  hhv_test::Rig<float> rig;
+  for (int k = 0; k < 20; ++k) rig.run_step();
+  ASSERT_EQ(rig.ctl.outputs().state, State::active);
+  Frame wheel = rig.plant.wheel();
+  wheel.data[2] ^= 4;  // CRC
+  EXPECT_EQ(rig.ctl.on_frame(wheel, rig.now_us()), FrameResult::crc_mismatch);
+  Frame demand = rig.plant.demand();
+  put_out_of_range(demand, InputId::demand);
+  EXPECT_EQ(rig.ctl.on_frame(demand, rig.now_us()), FrameResult::out_of_range);
+  EXPECT_EQ(rig.ctl.on_frame(rig.plant.engine(), rig.now_us()), FrameResult::accepted);
+  rig.plant.counter[4] = static_cast<std::uint8_t>((rig.plant.counter[4] + 15U) & 15U);
+  EXPECT_EQ(rig.ctl.on_frame(rig.plant.cvt(), rig.now_us()), FrameResult::counter_repeated);
+  rig.run_step_with({rig.plant.sync()});
+  auto status = rig.last_status();
+  EXPECT_EQ(status.ecu_state, hhv::can::EcuState::degraded);
+  EXPECT_TRUE(status.flt_wheel_crc && status.flt_cvt_counter && status.flt_demand_range);
+  EXPECT_EQ(hhv_test::status_flag_count(status), 3);
+  for (int k = 0; k < 12; ++k) rig.run_step_with({rig.plant.engine(), rig.plant.sync()});
+  status = rig.last_status();
+  EXPECT_TRUE(status.flt_wheel_timeout && status.flt_demand_timeout && status.flt_cvt_timeout);
+  EXPECT_FALSE(status.flt_engine_timeout || status.flt_sync_timeout);
+  EXPECT_EQ(rig.ctl.outputs().motor_displacement_command, 0.0f) << "ramped down";
+}
+
 TEST(ControllerInputs, UnknownAndOwnIdsAreCountedAndIgnored) {
   hhv_test::Rig<double> rig;
   for (int k = 0; k < 3; ++k) rig.run_step();

@@ -244,9 +244,11 @@ class Controller {
   const hhv::can::Frame& last_status_frame() const noexcept { return status_frame_; }
 
  private:
-  static constexpr Real kRadPerSecPerRpm = Real(3.14159265358979323846 / 30.0);
-  static constexpr Real kPaPerBar = Real(1e5);
+  static constexpr Real kRadPerSecPerRpm = Real(3.14159265358979323846 / 30.0);  ///< rpm → rad/s
+  static constexpr Real kPaPerBar = Real(1e5);                                     ///< bar → Pa
 
+  /// Hands one frame to the platform. Returns false (and counts) if there is no hook or the
+  /// hook refused it. Cost: the hook's.
   bool send(const hhv::can::Frame& f) noexcept {
     if (hooks_.transmit == nullptr || !hooks_.transmit(hooks_.user, f)) {
       count_up(transmit_failures_);
@@ -255,6 +257,8 @@ class Controller {
     return true;
   }
 
+  /// Encodes this step's ECU_COMMAND (next alive counter, CRC) and sends it; a codec refusal
+  /// is counted and nothing is sent. Returns nothing. Cost: one encode (9 CRC look-ups).
   void transmit_command() noexcept {
     hhv::can::EcuCommand<Real> m{};
     m.cmd_valid = outputs_.command_valid;
@@ -271,6 +275,8 @@ class Controller {
     send(f);
   }
 
+  /// Encodes this step's ECU_STATUS from the outputs (1:1) and sends it; a codec refusal is
+  /// counted and nothing is sent. Returns nothing. Cost: one encode (9 CRC look-ups).
   void transmit_status() noexcept {
     hhv::can::EcuStatus<Real> m{};
     m.ecu_state = static_cast<hhv::can::EcuState>(outputs_.state);
@@ -316,6 +322,8 @@ class Controller {
     send(out);
   }
 
+  /// Gathers the monitor's, the core's and the adapter's counters into counters_. Returns
+  /// nothing. Cost: ~40 word copies.
   void refresh_counters() noexcept {
     for (std::uint8_t i = 0; i < kInputCount; ++i) {
       counters_.input[i] = monitor_.counters(static_cast<InputId>(i));
@@ -335,28 +343,28 @@ class Controller {
     counters_.transmit_failures = transmit_failures_;
   }
 
-  ControllerCalibration<Real> cal_;
-  hhv::model::BsfcPolynomial<Real> bsfc_;
-  PlatformHooks hooks_;
-  ControllerStatus status_ = ControllerStatus::ok;
-  InputMonitor monitor_{};
-  Inputs<Real> inputs_{};
-  CoreState<Real> core_{};
-  Outputs<Real> outputs_{};
-  Counters counters_{};
-  hhv::can::Frame command_frame_{};
-  hhv::can::Frame status_frame_{};
-  std::uint32_t last_sync_step_ = 0;
-  hhv::can::SyncPhase sync_phase_ = hhv::can::SyncPhase::idle;
-  bool sync_pending_ = false;
-  std::uint8_t command_counter_ = 0;
-  std::uint8_t status_counter_ = 0;
-  std::uint32_t unknown_id_frames_ = 0;
-  std::uint32_t ignored_frames_ = 0;
-  std::uint32_t steps_ = 0;
-  std::uint32_t steps_without_sync_ = 0;
-  std::uint32_t encode_failures_ = 0;
-  std::uint32_t transmit_failures_ = 0;
+  ControllerCalibration<Real> cal_;          ///< the calibration in use (a copy)
+  hhv::model::BsfcPolynomial<Real> bsfc_;    ///< BSFC map expanded once (Eqs. 3.1–3.2)
+  PlatformHooks hooks_;                      ///< the platform's transmit
+  ControllerStatus status_ = ControllerStatus::ok;  ///< constructor argument check
+  InputMonitor monitor_{};                   ///< per-input supervision
+  Inputs<Real> inputs_{};                    ///< freshest valid values, validity of the last step
+  CoreState<Real> core_{};                   ///< the pure core's memory
+  Outputs<Real> outputs_{};                  ///< outputs of the last step
+  Counters counters_{};                      ///< snapshot of every counter
+  hhv::can::Frame command_frame_{};          ///< ECU_COMMAND of the last step
+  hhv::can::Frame status_frame_{};           ///< ECU_STATUS of the last step
+  std::uint32_t last_sync_step_ = 0;         ///< SyncStep of the latest valid PLANT_SYNC
+  hhv::can::SyncPhase sync_phase_ = hhv::can::SyncPhase::idle;  ///< its SyncPhase
+  bool sync_pending_ = false;                ///< a valid PLANT_SYNC since the last step
+  std::uint8_t command_counter_ = 0;         ///< next ECU_COMMAND alive counter
+  std::uint8_t status_counter_ = 0;          ///< next ECU_STATUS alive counter
+  std::uint32_t unknown_id_frames_ = 0;      ///< grow-only, see Counters
+  std::uint32_t ignored_frames_ = 0;         ///< grow-only, see Counters
+  std::uint32_t steps_ = 0;                  ///< grow-only, see Counters
+  std::uint32_t steps_without_sync_ = 0;     ///< grow-only, see Counters
+  std::uint32_t encode_failures_ = 0;        ///< grow-only, see Counters
+  std::uint32_t transmit_failures_ = 0;      ///< grow-only, see Counters
 };
 
 }  // namespace hhv::control

@@ -157,16 +157,18 @@ class InputMonitor {
   }
 
  private:
+  /// What the monitor keeps of one input. Plain data.
   struct Channel {
-    hhv::can::E2eReceiverState e2e{};
-    InputCounters counters{};
-    std::uint64_t last_valid_us = 0;
-    std::uint8_t pending_faults = fault::kNone;
+    hhv::can::E2eReceiverState e2e{};  ///< counter sequence and the E2E layer's own counters
+    InputCounters counters{};           ///< grow-only fault counters
+    std::uint64_t last_valid_us = 0;    ///< time of the latest valid frame
+    std::uint8_t pending_faults = fault::kNone;  ///< fault bits since the last evaluate()
     std::uint8_t dropped_unsequenced = 0;  ///< CRC/DLC drops since the last CRC-good frame
-    bool received = false;
-    bool timed_out = false;
+    bool received = false;   ///< a valid frame arrived since reset
+    bool timed_out = false;  ///< in a timeout episode (counted once)
   };
 
+  /// Marks fault `bit` pending on `ch` and counts it. Returns `result`. Cost: O(1).
   static FrameResult fail(Channel& ch, std::uint8_t bit, std::uint32_t& counter,
                           FrameResult result) noexcept {
     ch.pending_faults = static_cast<std::uint8_t>(ch.pending_faults | bit);
@@ -174,12 +176,15 @@ class InputMonitor {
     return result;
   }
 
+  /// Counts one frame dropped before its counter could be trusted. Cost: O(1).
   static void note_unsequenced_drop(Channel& ch) noexcept {
     if (ch.dropped_unsequenced < 15U) {
       ++ch.dropped_unsequenced;
     }
   }
 
+  /// Remembers the first time the monitor is given: timeouts of unreceived inputs count from
+  /// it. Cost: O(1).
   void note_time(std::uint64_t now_us) noexcept {
     if (!started_) {
       started_ = true;
@@ -187,9 +192,9 @@ class InputMonitor {
     }
   }
 
-  Channel channels_[kInputCount]{};
-  std::uint64_t start_us_ = 0;
-  bool started_ = false;
+  Channel channels_[kInputCount]{};  ///< indexed by index_of(InputId)
+  std::uint64_t start_us_ = 0;       ///< the first time given
+  bool started_ = false;             ///< start_us_ is set
 };
 
 }  // namespace hhv::control
