@@ -180,3 +180,45 @@ def test_missing_dbc_exits_2(broken_log, tmp_path):
 def test_usage_error_exits_2():
     r = subprocess.run([str(HHV_TRACE), "frobnicate"], capture_output=True, text=True, timeout=60)
     assert r.returncode == 2 and "Traceback" not in r.stderr
+
+
+def test_trace_with_only_some_messages_reports_what_is_missing(tmp_path):
+    db = cantools.database.load_file(str(DBC))
+    wheel = db.get_message_by_name("PLANT_WHEEL")
+    log = tmp_path / "wheel_only.asc"
+    import can
+
+    synth.write(log, (can.Message(timestamp=50.0 + 0.01 * k, arbitration_id=wheel.frame_id,
+                                  is_extended_id=False, data=synth.encode(wheel, {"VehicleSpeed": 3.0}, k))
+                      for k in range(100)))
+    s = summary(log)
+    assert s["time_base"] == "log timestamps"
+    assert s["distance_m"] == pytest.approx(3.0 * 1.0, rel=1e-6)  # 100 frames x 10 ms hold
+    assert s["fuel_g"] is None and s["fuel_economy_mpg"] is None and s["cvt_active_share"] is None
+    assert "PLANT_ENGINE.FuelRate" in s["missing_signals"]
+    r = run("summary", log)
+    assert r.returncode == 0 and "n/a" in r.stdout and "Traceback" not in r.stderr
+
+
+def test_standstill_and_fuel_free_runs_do_not_divide_by_zero(tmp_path):
+    db = cantools.database.load_file(str(DBC))
+    stand, coast = tmp_path / "stand.log", tmp_path / "coast.log"
+    synth.write(stand, synth.steps(db, 100, synth.constant_run(0.0, 0.8, alpha_hat_m=0.0, state=1)))
+    synth.write(coast, synth.steps(db, 100, synth.constant_run(5.0, 0.0)))
+    s = summary(stand)
+    assert s["distance_m"] == 0.0 and s["fuel_economy_mpg"] == 0.0 and s["cvt_active_share"] == 0.0
+    s = summary(coast)
+    assert s["fuel_g"] == 0.0 and s["fuel_economy_mpg"] is None
+    for log in (stand, coast):
+        r = run("summary", log)
+        assert r.returncode == 0 and "Traceback" not in r.stderr
+
+
+def test_only_error_frames_is_a_trace_not_an_error(tmp_path):
+    import can
+
+    log = tmp_path / "errors.log"
+    synth.write(log, (can.Message(timestamp=0.01 * k, is_error_frame=True) for k in range(5)))
+    s = summary(log)
+    assert s["frames"]["error_frames"] == 5 and s["frames"]["data"] == 0
+    assert s["duration_s"] == pytest.approx(0.04)

@@ -208,14 +208,22 @@ def _f(v, fmt: str, unit: str = "") -> str:
 
 def render_text(s: dict) -> str:
     """The summary as a human-readable report."""
+    def pct(v, what):
+        return f"{100 * v:.1f} % {what}" if v is not None else None
+
+    fuel = "n/a" if s["fuel_g"] is None else (
+        f"{s['fuel_g']:.2f} g   ({s['fuel_volume_L']:.4f} L at {s['fuel_density_kg_m3']} kg/m^3)")
+    economy = "n/a" if s["fuel_economy_mpg"] is None else (
+        f"{s['fuel_economy_mpg']:.2f} mpg   ({_f(s['fuel_economy_L_per_100km'], '.2f', ' L/100 km')})")
+    cvt = [x for x in (pct(s["cvt_active_share"], "of the time (alpha_hat_m command > 0)"),
+                       pct(s["cvt_engaged_share_measured"], "measured > 0 (PLANT_CVT)")) if x]
     lines = [f"trace       {s['file']}",
              f"time base   {s['time_base']}",
              f"duration    {_f(s['duration_s'], '.2f', ' s')}   (log timestamps span {s['log_span_s']:.2f} s)",
              f"distance    {_f(s['distance_m'], '.1f', ' m')}",
-             f"fuel        {_f(s['fuel_g'], '.2f', ' g')}   ({_f(s['fuel_volume_L'], '.4f', ' L')} at {s['fuel_density_kg_m3']} kg/m^3)",
-             f"economy     {_f(s['fuel_economy_mpg'], '.2f', ' mpg')}   ({_f(s['fuel_economy_L_per_100km'], '.2f', ' L/100 km')})",
-             f"CVT active  {_f(None if s['cvt_active_share'] is None else 100 * s['cvt_active_share'], '.1f', ' % of the time (alpha_hat_m command > 0)')}; "
-             f"{_f(None if s['cvt_engaged_share_measured'] is None else 100 * s['cvt_engaged_share_measured'], '.1f', ' % measured > 0 (PLANT_CVT)')}"]
+             f"fuel        {fuel}",
+             f"economy     {economy}",
+             f"CVT active  {'; '.join(cvt) if cvt else 'n/a'}"]
     a = s["alpha_hat_m"]
     if a and "mean" in a:
         lines.append(f"alpha_hat_m mean {a['mean']:.3f}  std {a['std']:.3f}  min {a['min']:.3f}  "

@@ -233,4 +233,4 @@ def _finish(trace: Trace) -> None:
         hold[-1] = last_hold
         mt.hold_s = hold
         end = max(end, float(t.max()) + last_hold)
-    trace.duration_s = end
+    trace.duration_s = end if end > 0 else trace.log_span_s
