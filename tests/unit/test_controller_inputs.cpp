@@ -183,6 +183,20 @@ INSTANTIATE_TEST_SUITE_P(EveryInput, InputTimeout,
                            return std::string(hhv::control::to_string(p.param));
                          });
 
+TEST(ControllerInputs, AGapLargerThanTheFramesDroppedForCrcIsACounterFault) {
+  hhv_test::Rig<double> rig;
+  for (int k = 0; k < 5; ++k) rig.run_step();
+  Frame bad = rig.plant.wheel();
+  bad.data[7] ^= 0x40;
+  EXPECT_EQ(rig.ctl.on_frame(bad, rig.now_us()), FrameResult::crc_mismatch);
+  static_cast<void>(rig.plant.wheel());  // one more PLANT_WHEEL lost on the bus
+  EXPECT_EQ(rig.ctl.on_frame(rig.plant.wheel(), rig.now_us()), FrameResult::counter_skipped)
+      << "2 frames missing, only 1 accounted for by the CRC drop";
+  const auto& c = rig.ctl.counters().input[static_cast<int>(InputId::wheel)];
+  EXPECT_EQ(c.crc_errors, 1U);
+  EXPECT_EQ(c.counter_errors, 1U);
+}
+
 TEST(ControllerInputs, FloatControllerSeesTheSameFailuresAndTimeouts) {
   // The ECU's instantiation: a CRC error, a repeated counter, a range fault, then a timeout.
   hhv_test::Rig<float> rig;
