@@ -19,7 +19,9 @@ using hhv_fuzz::require;
 // A private temporary file for the whole fuzzing run (removed at exit).
 const std::string& temp_path() {
   static const std::string path = [] {
-    char name[] = "/tmp/hhv-fuzz-cycle-XXXXXX";
+    // /dev/shm (RAM) when there is one: a file per input on a disk is the slow part.
+    char name[] = "/dev/shm/hhv-fuzz-cycle-XXXXXX";
+    if (access("/dev/shm", W_OK) != 0) std::snprintf(name, sizeof name, "/tmp/hhv-fuzz-cycle-XXXXXX");
     const int fd = mkstemp(name);
     if (fd < 0) std::abort();
     close(fd);
