@@ -131,3 +131,22 @@ def test_replayed_reference_run_agrees_with_hhv_reference_within_1_percent(tmp_p
     assert s["distance_m"] == pytest.approx(ref["distance_m"], rel=1e-3)
     assert s["fuel_g"] == pytest.approx(ref["hybrid"]["fuel_g"], rel=1e-2)
     assert s["fuel_economy_mpg"] == pytest.approx(ref["hybrid"]["cycle_fuel_economy_mpg"], rel=1e-2)
+
+
+@pytest.mark.parametrize("order", [synth.ORDER,  # the contract: PLANT_SYNC first
+                                   ("PLANT_WHEEL", "PLANT_DEMAND", "PLANT_ENGINE", "PLANT_CVT",
+                                    "PLANT_SYNC", "ECU_COMMAND", "ECU_STATUS")])  # as hhv run sends
+def test_lockstep_faster_than_real_time_integrates_on_the_simulation_clock(tmp_path, db, order):
+    # 500 steps logged 0.2 ms apart on the wall clock (50x real time): the totals must follow
+    # PLANT_SYNC's 10 ms steps, the timing statistics the log.
+    path = tmp_path / "fast.log"
+    profile = synth.constant_run(20.0, 3.0, alpha_hat_m=0.3)
+    synth.write(path, synth.steps(db, 500, profile, start_time_s=1000.0, log_step_s=0.0002, order=order))
+    s = summary(path)
+    assert s["duration_s"] == pytest.approx(5.0, rel=1e-9)
+    assert s["distance_m"] == pytest.approx(100.0, rel=1e-6)
+    assert s["fuel_g"] == pytest.approx(15.0, rel=1e-6)
+    assert s["frames"]["accepted"] == 500 * MESSAGES and s["frames"]["before_first_sync"] == 0
+    assert s["messages"]["PLANT_ENGINE"]["mean_period_ms"] == pytest.approx(0.2, rel=1e-6)
+    assert s["bus_load"]["worst_case_pct_at_real_time"] == pytest.approx(
+        s["bus_load"]["worst_case_pct"] / 50, rel=0.01)

@@ -139,7 +139,15 @@ def _bus_load(trace: Trace) -> Optional[dict]:
     except Exception:
         bitrate = DEFAULT_BITRATE
     bits = sum(busload.frame_bits_worst_case(n, ext) for n, ext in zip(trace.payload_bytes, trace.extended))
-    periods = [m.nominal_period_s for m in trace.messages.values() if m.frames and m.nominal_period_s]
+    # The log's span plus one period as the log shows it (N frames of a message span N-1 periods).
+    periods = []
+    for m in trace.messages.values():
+        d = np.diff(np.asarray(m.arrival_s, dtype=float))
+        d = d[d > 0]
+        if d.size:
+            periods.append(float(np.median(d)))
+    if not periods:
+        periods = [m.nominal_period_s for m in trace.messages.values() if m.frames and m.nominal_period_s]
     window = trace.log_span_s + (min(periods) if periods else 0.0)
     out = {
         "bitrate_bit_s": bitrate,

@@ -36,13 +36,18 @@ def encode(message, values: Dict[str, float], counter: int) -> bytes:
 
 
 def steps(db, n_steps: int, profile: Callable[[int], Dict[str, Dict[str, float]]],
-          start_time_s: float = 0.0) -> Iterator[can.Message]:
-    """Yields the frames of `n_steps` lockstep steps (see the module doc)."""
-    msgs = [db.get_message_by_name(name) for name in ORDER]
-    counters = {name: 0 for name in ORDER}
+          start_time_s: float = 0.0, log_step_s: float = STEP_S,
+          order: Iterable[str] = ORDER) -> Iterator[can.Message]:
+    """Yields the frames of `n_steps` lockstep steps (see the module doc). `log_step_s` is the
+    log time between steps (10 ms in real time, less for a lockstep run faster than real time);
+    `order` is the frame order within a step."""
+    order = tuple(order)
+    msgs = [db.get_message_by_name(name) for name in order]
+    counters = {name: 0 for name in order}
+    spacing = min(FRAME_SPACING_S, log_step_s / (2 * len(order)))
     for k in range(n_steps):
         p = profile(k)
-        t0 = start_time_s + k * STEP_S
+        t0 = start_time_s + k * log_step_s
         for i, m in enumerate(msgs):
             values = dict(p.get(m.name, {}))
             if m.name == "PLANT_SYNC":
@@ -53,7 +58,7 @@ def steps(db, n_steps: int, profile: Callable[[int], Dict[str, Dict[str, float]]
                 values.setdefault("CmdStepEcho", k % 65536)
             data = encode(m, values, counters[m.name])
             counters[m.name] += 1
-            yield can.Message(timestamp=t0 + i * FRAME_SPACING_S, arbitration_id=m.frame_id,
+            yield can.Message(timestamp=t0 + i * spacing, arbitration_id=m.frame_id,
                               is_extended_id=False, dlc=8, data=data, channel=0)
 
 
