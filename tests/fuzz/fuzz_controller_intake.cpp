@@ -9,7 +9,8 @@
 //            any 32-bit value), DLC byte (any 0–255), 8 payload bytes;
 //            bit 1 = 1 → write the next alive counter of that stream, bit 2 = 1 → write a good
 //            E2E CRC (both only if DLC is 8, as a well-behaved sender would).
-// Both the float (ECU) and the double (host) controllers run the same script.
+// Both the float (ECU) and the double (host) controllers run the same script; an odd input length
+// selects Algorithm::thesis, an even one Algorithm::optimal.
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -80,10 +81,18 @@ void check_after_step(const hhv::control::Controller<Real>& c,
 
 // One controller under test with its own copy of the script's sender state.
 template <typename Real>
+hhv::control::ControllerCalibration<Real> calibration(hhv::control::Algorithm algorithm) {
+  hhv::control::ControllerCalibration<Real> cal{};
+  cal.algorithm = algorithm;
+  return cal;
+}
+
+template <typename Real>
 struct Lane {
+  explicit Lane(hhv::control::Algorithm algorithm)
+      : controller(calibration<Real>(algorithm), hhv::control::PlatformHooks{&log, &transmit}) {}
   TransmitLog log{};
-  hhv::control::Controller<Real> controller{hhv::control::ControllerCalibration<Real>{},
-                                            hhv::control::PlatformHooks{&log, &transmit}};
+  hhv::control::Controller<Real> controller;
 };
 
 std::uint16_t data_id_of(std::uint32_t id) {
@@ -95,8 +104,11 @@ std::uint16_t data_id_of(std::uint32_t id) {
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   hhv_fuzz::FuzzInput in(data, size);
-  Lane<float> f32;
-  Lane<double> f64;
+  // An input of odd length runs the thesis' Appendix C choice (fzero), even length the optimiser.
+  const auto algorithm =
+      (size % 2U) != 0U ? hhv::control::Algorithm::thesis : hhv::control::Algorithm::optimal;
+  Lane<float> f32(algorithm);
+  Lane<double> f64(algorithm);
   require(f32.controller.status() == hhv::control::ControllerStatus::ok);
   require(f64.controller.status() == hhv::control::ControllerStatus::ok);
   std::uint8_t next_counter[hhv::can::kMessageCount] = {};
