@@ -1,7 +1,6 @@
 #!/usr/bin/env python3
-# Writes the small seed corpus of the libFuzzer targets into tests/fuzz/corpus/<target>/ (committed):
-# lockstep frame scripts for the controller and the plant's command link, encoded frames for the
-# codec, cycle files for the parser.
+# Writes the seed corpus of the libFuzzer targets (tests/fuzz/corpus/<target>/, committed): lockstep
+# frame scripts for the controller and the plant's command link, codec frames, cycle files.
 import pathlib
 import struct
 import sys
@@ -56,6 +55,8 @@ def main():
     for d in (ctl, codec, cyc):
         d.mkdir(parents=True, exist_ok=True)
     (ctl / "lockstep_40_steps").write_bytes(lockstep(40))
+    # An odd length selects the thesis algorithm (fuzz_controller_intake.cpp).
+    (ctl / "lockstep_40_steps_thesis").write_bytes(lockstep(40) + bytes([0]))
     (ctl / "lockstep_cvt_crc_fault").write_bytes(lockstep(30, fault_at=12))
     (ctl / "lockstep_slow_neutral").write_bytes(lockstep(20, speed=0.1, torque=-50, gear=0))
     (ctl / "timeout_gap").write_bytes(lockstep(15) + bytes([0b101]) + struct.pack("<H", 500) +
