@@ -99,7 +99,7 @@ def test_mixed_states_and_inactive_cvt_are_time_shares(tmp_path, db):
     assert s["alpha_hat_m"]["mean_when_active"] == pytest.approx(0.8, abs=1e-4)
 
 
-@pytest.mark.parametrize("suffix", [".asc", ".blf", ".csv", ".trc"])
+@pytest.mark.parametrize("suffix", [".asc", ".blf", ".csv", ".trc", ".db"])
 def test_the_same_trace_in_other_formats_gives_the_same_summary(constant_log, tmp_path, suffix):
     out = tmp_path / f"constant{suffix}"
     r = subprocess.run([str(HHV_TRACE), "--no-progress", "convert", str(constant_log), str(out)],

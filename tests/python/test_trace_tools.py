@@ -72,7 +72,7 @@ def test_decode_long_to_stdout(ramp_log):
     assert float(speeds[-1]["value"]) == pytest.approx(0.1 * (STEPS - 1))
 
 
-@pytest.mark.parametrize("suffix", [".asc", ".blf", ".csv", ".trc", ".log.gz", ".asc.gz"])
+@pytest.mark.parametrize("suffix", [".asc", ".blf", ".csv", ".trc", ".db", ".log.gz", ".asc.gz"])
 def test_convert_round_trip_keeps_ids_data_and_times(ramp_log, tmp_path, suffix):
     out = tmp_path / f"ramp{suffix}"
     r = run("convert", ramp_log, out)

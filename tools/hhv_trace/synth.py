@@ -115,11 +115,16 @@ def from_reference_samples(csv_path: Path, rpm_per_rad_s: float = 1 / 0.1047):
 
 def write(path: Path, messages: Iterable[can.Message]) -> int:
     """Writes `messages` with can.Logger (format by extension). Returns how many."""
+    from hhv_trace.convert import close_writer
+
     n = 0
-    with can.Logger(str(path)) as writer:
+    writer = can.Logger(str(path))
+    try:
         for msg in messages:
             writer.on_message_received(msg)
             n += 1
+    finally:
+        close_writer(writer)
     return n
 
 
