@@ -1,6 +1,7 @@
 // The driver who follows the drive cycle: feed-forward wheel torque from the cycle's speed and
 // acceleration (Eq. 2.7) plus a PI on the speed error, saturated, with anti-windup; brakes below 0.
 #pragma once
+#include <algorithm>
 
 #include "hhv/model/calibration.hpp"
 #include "plant/cycle_reference.hpp"
@@ -67,5 +68,44 @@ class Driver {
   double road_Nm_;              ///< ½ m g r (Cr + sin β)
   double integral_Nm_ = 0.0;
 };
+
+// Inline: it runs every internal step.
+inline DriverOutput Driver::step(double dt_s, const CycleSample& ref, double vehicle_speed_m_s,
+                                 double max_drive_torque_Nm) {
+  DriverOutput out;
+  out.speed_error_m_s = ref.speed_m_s - vehicle_speed_m_s;
+  const double upper = std::max(0.0, max_drive_torque_Nm);
+  const double lower = -params_.max_brake_torque_Nm;
+
+  if (ref.speed_m_s <= 0.0 && ref.accel_m_s2 <= 0.0) {
+    // The schedule stands still: hold the vehicle on the brakes and forget the integral, so a
+    // stop never carries windup into the next launch.
+    integral_Nm_ = 0.0;
+    out.holding = true;
+    out.torque_request_Nm = std::max(lower, -params_.standstill_hold_torque_Nm);
+    return out;
+  }
+
+  out.feedforward_Nm = feedforward_Nm(ref.speed_m_s, ref.accel_m_s2);  // Eq. 2.7
+  const double unsaturated =
+      out.feedforward_Nm + params_.kp_Nm_per_m_s * out.speed_error_m_s + integral_Nm_;
+  double request = unsaturated;
+  if (request > upper) {
+    request = upper;
+    out.saturated_high = true;
+  } else if (request < lower) {
+    request = lower;
+    out.saturated_low = true;
+  }
+  // Conditional integration: no integration that would push further into saturation.
+  const bool winding_up = (out.saturated_high && out.speed_error_m_s > 0.0) ||
+                          (out.saturated_low && out.speed_error_m_s < 0.0);
+  if (!winding_up) {
+    integral_Nm_ += params_.ki_Nm_per_m * out.speed_error_m_s * dt_s;
+    integral_Nm_ = std::clamp(integral_Nm_, -params_.integral_limit_Nm, params_.integral_limit_Nm);
+  }
+  out.torque_request_Nm = request;
+  return out;
+}
 
 }  // namespace hhv::plant

@@ -130,6 +130,9 @@ void Plant::advance() {
   EngineState engine_state = engine_.state();
   VehicleStep vstep{};
   double last_drive_Nm = 0.0, last_wheel_speed = 0.0, last_alpha_eff = 0.0;
+  EnergyLedger acc{};
+  double error_sq = 0.0, error_max = 0.0, torque_limited_s = 0.0, pressure_over_max_s = 0.0,
+         over_wot_s = 0.0, over_speed_s = 0.0;
   for (std::uint32_t i = 0; i < substeps_; ++i) {
     const double t = t0 + static_cast<double>(i) * dt_s_;
     // 1. reference
@@ -175,29 +178,45 @@ void Plant::advance() {
     engine_state = engine_.step(dt_s_, last_point_.engine_speed_rad_s, last_point_.engine_torque_Nm,
                                 last_point_.engine_power_W, last_point_.bsfc_g_per_kWh,
                                 last_point_.fuel_map_g_s);
-    // 9. ledger and tracking
+    // 9. ledger and tracking (local sums: kept in registers, added to the run's once per step)
     const double fuel_J = engine_state.fuel_rate_g_s * fuel_J_per_g_ * dt_s_;
     const double brake_power_J = last_point_.engine_power_W * dt_s_;
-    ledger_.fuel_J += fuel_J;
-    if (engine_state.at_idle_floor) ledger_.idle_fuel_J += fuel_J;
-    ledger_.engine_brake_J += brake_power_J;
-    ledger_.engine_loss_J += fuel_J - brake_power_J;
-    ledger_.drivetrain_loss_J += brake_power_J - vstep.work.drive_J;
-    ledger_.wheel_drive_J += vstep.work.drive_J;
-    ledger_.aero_J += vstep.work.aero_J;
-    ledger_.rolling_J += vstep.work.rolling_J;
-    ledger_.brake_J += vstep.work.brake_J;
-    ledger_.grade_J += vstep.work.grade_J;
+    acc.fuel_J += fuel_J;
+    if (engine_state.at_idle_floor) acc.idle_fuel_J += fuel_J;
+    acc.engine_brake_J += brake_power_J;
+    acc.engine_loss_J += fuel_J - brake_power_J;
+    acc.drivetrain_loss_J += brake_power_J - vstep.work.drive_J;
+    acc.wheel_drive_J += vstep.work.drive_J;
+    acc.aero_J += vstep.work.aero_J;
+    acc.rolling_J += vstep.work.rolling_J;
+    acc.brake_J += vstep.work.brake_J;
+    acc.grade_J += vstep.work.grade_J;
     const double err = std::fabs(drv.speed_error_m_s);
-    speed_error_sq_sum_ += err * err;
-    speed_error_max_ = std::max(speed_error_max_, err);
-    ++internal_steps_;
-    if (drv.saturated_high) torque_limited_s_ += dt_s_;
-    if (cvt_.over_pressure(drive_Nm, alpha_eff)) pressure_over_max_s_ += dt_s_;
+    error_sq += err * err;
+    error_max = std::max(error_max, err);
+    if (drv.saturated_high) torque_limited_s += dt_s_;
+    if (cvt_.over_pressure(drive_Nm, alpha_eff)) pressure_over_max_s += dt_s_;
+    if (engine_state.over_wot) over_wot_s += dt_s_;
+    if (engine_state.over_speed) over_speed_s += dt_s_;
     if (i + 1 == substeps_) last_driver_ = drv;
-    if (engine_state.over_wot) over_wot_s_ += dt_s_;
-    if (engine_state.over_speed) over_speed_s_ += dt_s_;
   }
+  ledger_.fuel_J += acc.fuel_J;
+  ledger_.idle_fuel_J += acc.idle_fuel_J;
+  ledger_.engine_brake_J += acc.engine_brake_J;
+  ledger_.engine_loss_J += acc.engine_loss_J;
+  ledger_.drivetrain_loss_J += acc.drivetrain_loss_J;
+  ledger_.wheel_drive_J += acc.wheel_drive_J;
+  ledger_.aero_J += acc.aero_J;
+  ledger_.rolling_J += acc.rolling_J;
+  ledger_.brake_J += acc.brake_J;
+  ledger_.grade_J += acc.grade_J;
+  speed_error_sq_sum_ += error_sq;
+  speed_error_max_ = std::max(speed_error_max_, error_max);
+  internal_steps_ += substeps_;
+  torque_limited_s_ += torque_limited_s;
+  pressure_over_max_s_ += pressure_over_max_s;
+  over_wot_s_ += over_wot_s;
+  over_speed_s_ += over_speed_s;
   ledger_.kinetic_end_J = vehicle_.kinetic_energy_J();
   last_cvt_ = cvt_.point(last_wheel_speed, last_drive_Nm, last_alpha_eff);  // for record, sensors
   ++step_index_;
