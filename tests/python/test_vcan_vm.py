@@ -14,6 +14,7 @@ import json
 import os
 import socket
 import subprocess
+import sys
 import threading
 import time
 from pathlib import Path
@@ -288,6 +289,7 @@ def test_timeout_stops_the_vm_with_status_124(hung_run):
 
 @pytest.mark.parametrize("args, complaint", [
     (["--timeout", "-1", "--", "true"], "--timeout must be positive"),
+    (["--timeout", "nan", "--", "true"], "--timeout must be positive"),
     (["--memory", "lots", "--", "true"], "--memory"),
     (["--no-such-option", "--", "true"], "--no-such-option"),
     (["--vm"], "no command given"),
@@ -300,6 +302,18 @@ def test_bad_options_get_one_clear_line(args, complaint):
     assert len(lines) == 1, done.stderr
     assert lines[0].startswith("vcan-vm: ") and complaint in lines[0], lines[0]
     assert done.stdout == ""
+
+
+def test_missing_qemu_names_the_package_and_setup(tmp_path):
+    # An empty PATH: no qemu, cpio or apt; the runner itself started by this Python.
+    env = dict(os.environ, PATH=str(tmp_path))
+    done = subprocess.run([sys.executable, str(RUNNER), "--vm", "--", "true"], env=env,
+                          capture_output=True, text=True, timeout=60, stdin=subprocess.DEVNULL)
+    assert done.returncode == 125
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1, done.stderr
+    assert "qemu-system-x86_64" in lines[0] and "qemu-system-x86" in lines[0]
+    assert "tools/setup.sh" in lines[0]
 
 
 def test_help_names_the_options():
