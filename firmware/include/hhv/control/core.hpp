@@ -49,7 +49,7 @@ constexpr bool within(Real x, const Real (&range)[2]) noexcept {
 }  // namespace detail
 
 /// Range-checks the values of every received input; returns the fault::kRange bits to add, per
-/// input. Cost: 11 comparisons pairs.
+/// input. Cost: 11 range checks (two comparisons each).
 template <typename Real>
 InputFaults implausible_inputs(const Inputs<Real>& in) noexcept {
   const PlausibleRanges<Real> r{};
