@@ -5,6 +5,7 @@
 #include <cstring>
 #include <stdexcept>
 
+#include "hhv/model/gear_schedule.hpp"
 #include "test_plant_support.hpp"
 
 namespace {
@@ -48,6 +49,8 @@ TEST(PlantBus, FramesDecodeInOrderWithAdvancingCountersAndSyncLast) {
     ASSERT_NEAR(engine.engine_speed_rpm, r.engine_speed_rad_s * 30.0 / 3.14159265358979, 0.125 + 1e-6);
     ASSERT_NEAR(engine.fuel_rate_g_s, r.fuel_rate_g_s, 0.0005 + 1e-9);
     ASSERT_NEAR(cvt.cvt_pressure_bar, r.pressure_Pa * 1e-5, 0.05 + 1e-9);
+    // The gear the next step will use: Table 3-7 at the current speed.
+    ASSERT_EQ(engine.engine_gear, hhv::model::gear_for_speed(cal.model, r.vehicle_speed_m_s));
     plant.advance();
   }
 }

@@ -89,7 +89,6 @@ void expect_conventional_points(const hhv::sim::Cycle& cycle) {
     ASSERT_NEAR(r.engine_speed_rad_s, e.engine_speed_rad_s, 1e-12 * e.engine_speed_rad_s) << r.step;
     ASSERT_NEAR(r.engine_torque_Nm, e.engine_torque_Nm, 1e-12 * e.engine_torque_Nm) << r.step;
     ASSERT_NEAR(r.engine_power_W, e.engine_power_W, 1e-12 * (1 + e.engine_power_W)) << r.step;
-    ASSERT_EQ(r.gear, hhv::model::gear_for_speed(kCal, r.time_s > 0 ? r.vehicle_speed_m_s - r.accel_m_s2 * 0.01 : 0.0));
     if (r.idle_fuel) {
       ASSERT_LE(e.fuel_rate_g_s, idle * (1 + 1e-12)) << r.step;
     } else {
