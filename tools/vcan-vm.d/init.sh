@@ -68,7 +68,8 @@ mount -t tmpfs -o mode=1777 tmpfs /host/dev/shm
 cut -d' ' -f1 /proc/uptime > "$share/ready"
 say "running the command (uptime $(cat "$share/ready") s)"
 # In the background and then waited for, so that this shell reports no "Killed" into stderr.
-env -i /bin/chroot /host /bin/sh "$run_dir/run.sh" < /dev/null > "$share/stdout" 2> "$share/stderr" &
+env -i /bin/chroot /host /bin/sh "$run_dir/run.sh" \
+  < /dev/null > "$share/stdout" 2> "$share/stderr" &
 wait $!
 rc=$?
 echo "$rc" > "$share/status.tmp" && mv "$share/status.tmp" "$share/status"
