@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 import os
+import shlex
 import socket
 import subprocess
 import sys
@@ -285,6 +286,110 @@ def test_timeout_stops_the_vm_with_status_124(hung_run):
     assert "Traceback" not in stderr
     assert list(runs.iterdir()) == []
     assert processes_mentioning(str(runs)) == []
+
+
+# A fake kernel package exercises the module resolver without a download: plain and .ko.xz
+# modules, hyphen/underscore names, one dependency built in, the order derived from depends=.
+FAKE_MODULES = {  # path under kernel/ -> depends= field
+    "net/can/can.ko.xz": "",
+    "net/can/can-raw.ko.xz": "can",
+    "drivers/net/can/vcan.ko": "can-dev",
+    "drivers/net/can/dev/can-dev.ko.xz": "",
+    "drivers/virtio/virtio_ring.ko": "",
+    "drivers/virtio/virtio.ko": "virtio_ring",
+    "drivers/virtio/virtio_pci_modern_dev.ko": "",
+    "drivers/virtio/virtio_pci.ko.xz":
+        "virtio_ring,virtio_pci_modern_dev,virtio_pci_legacy_dev,virtio",
+    "net/9p/9pnet.ko": "",
+    "net/9p/9pnet_virtio.ko": "virtio,9pnet,virtio_ring",
+    "fs/netfs/netfs.ko": "",
+    "fs/fscache/fscache.ko.xz": "netfs",
+    "fs/9p/9p.ko.xz": "9pnet,fscache,netfs",
+    "drivers/unrelated/other.ko": "",
+}
+FAKE_BUILTIN = "kernel/drivers/virtio/virtio_pci_legacy_dev.ko\n"
+
+
+def build_fake_kernel_deb(root, name, modules):
+    """Makes root/<name>_1_amd64.deb with a dummy vmlinuz and modules; returns the .deb path."""
+    import lzma
+    tree = root / name
+    kver = "9.9.9-test"
+    (tree / "DEBIAN").mkdir(parents=True)
+    (tree / "DEBIAN" / "control").write_text(
+        f"Package: {name}\nVersion: 1\nArchitecture: amd64\nMaintainer: t <t@t>\n"
+        "Description: fake kernel for tests\n")
+    (tree / "boot").mkdir()
+    (tree / "boot" / f"vmlinuz-{kver}").write_bytes(b"not a bzImage")
+    mods = tree / "lib" / "modules" / kver
+    (mods / "kernel").mkdir(parents=True)
+    (mods / "modules.builtin").write_text(FAKE_BUILTIN)
+    for rel, depends in modules.items():
+        ko = (b"\x7fELF fake\0license=GPL\0depends=" + depends.encode()
+              + b"\0vermagic=" + kver.encode() + b"\0" + rel.encode())
+        path = mods / "kernel" / rel
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_bytes(lzma.compress(ko) if rel.endswith(".xz") else ko)
+    deb = root / f"{name}_1_amd64.deb"
+    subprocess.run(["dpkg-deb", "--root-owner-group", "-b", str(tree), str(deb)], check=True,
+                   capture_output=True)
+    return deb
+
+
+def fake_apt_get(bin_dir, deb_dir):
+    """An `apt-get` whose `download PKG` copies PKG_*.deb from deb_dir into the current dir."""
+    script = bin_dir / "apt-get"
+    script.write_text(f"#!/bin/sh\n[ \"$1\" = download ] || exit 100\n"
+                      f"eval pkg=\\${{$#}}\ncp {shlex.quote(str(deb_dir))}/\"$pkg\"_*.deb . "
+                      "|| exit 100\n")
+    script.chmod(0o755)
+
+
+def test_prepare_resolves_modules_in_dependency_order(tmp_path):
+    debs, bin_dir = tmp_path / "debs", tmp_path / "bin"
+    debs.mkdir()
+    bin_dir.mkdir()
+    build_fake_kernel_deb(debs, "linux-image-9.9.9-test", FAKE_MODULES)
+    fake_apt_get(bin_dir, debs)
+    env = dict(os.environ, PATH=f"{bin_dir}:{os.environ['PATH']}")
+    cache = tmp_path / "cache"
+    done = run_runner(["--prepare", "--kernel-package", "linux-image-9.9.9-test",
+                       "--cache-dir", str(cache)], env=env, timeout=120)
+    assert done.returncode == 0, done.stderr
+    kdir = cache / "linux-image-9.9.9-test"
+    order = [line[:-3] for line in (kdir / "modules.order").read_text().split()]
+    depends = {Path(rel).name.split(".ko")[0].replace("-", "_"): d
+               for rel, d in FAKE_MODULES.items()}
+    assert sorted(order) == sorted(set(depends) - {"other"})  # only what is needed
+    for mod in order:
+        for dep in filter(None, depends[mod].replace("-", "_").split(",")):
+            if dep != "virtio_pci_legacy_dev":  # built in: nothing to load
+                assert order.index(dep) < order.index(mod), (dep, mod, order)
+    for mod in order:  # decompressed on the host: the guest's insmod gets plain ELF
+        data = (kdir / "modules" / f"{mod}.ko").read_bytes()
+        assert data.startswith(b"\x7fELF fake\0"), mod
+    # The dummy vmlinuz is no PVH kernel: the bzImage is what would boot.
+    assert (kdir / "vmlinux-no-pvh").exists() and not (kdir / "vmlinux").exists()
+    assert b"not a bzImage" == (kdir / "vmlinuz").read_bytes()
+    again = run_runner(["--prepare", "--kernel-package", "linux-image-9.9.9-test",
+                        "--cache-dir", str(cache)], env=dict(os.environ), timeout=60)
+    assert again.returncode == 0, again.stderr  # cached: no apt-get needed any more
+
+
+def test_prepare_names_a_missing_module(tmp_path):
+    debs, bin_dir = tmp_path / "debs", tmp_path / "bin"
+    debs.mkdir()
+    bin_dir.mkdir()
+    without_vcan = {k: v for k, v in FAKE_MODULES.items() if "vcan" not in k}
+    build_fake_kernel_deb(debs, "linux-image-9.9.9-novcan", without_vcan)
+    fake_apt_get(bin_dir, debs)
+    env = dict(os.environ, PATH=f"{bin_dir}:{os.environ['PATH']}")
+    done = run_runner(["--prepare", "--kernel-package", "linux-image-9.9.9-novcan",
+                       "--cache-dir", str(tmp_path / "cache")], env=env, timeout=120)
+    assert done.returncode == 125
+    lines = done.stderr.strip().splitlines()
+    assert "has no module vcan" in lines[-1] and "Traceback" not in done.stderr, done.stderr
+    assert not (tmp_path / "cache" / "linux-image-9.9.9-novcan").exists()
 
 
 @pytest.mark.parametrize("args, complaint", [
