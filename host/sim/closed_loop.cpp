@@ -66,8 +66,19 @@ struct LoopSetup {
 };
 
 // Takes one frame received by the plant.
-void plant_take(plant::Plant& plant, const can::ReceivedFrame& received) {
-  if (!received.error_frame) plant.on_frame(received.frame, plant.now_us());
+// Error frames are counted by the bus; the first one of a run is also reported on stderr.
+void plant_take(plant::Plant& plant, const can::ReceivedFrame& received, bool& error_reported) {
+  if (!received.error_frame) {
+    plant.on_frame(received.frame, plant.now_us());
+    return;
+  }
+  if (!error_reported) {
+    error_reported = true;
+    std::fprintf(stderr,
+                 "hhv: CAN error frame (class bits 0x%08X) at t = %.2f s; further ones are only "
+                 "counted (frames.error_frames)\n",
+                 received.frame.id, static_cast<double>(plant.now_us()) * 1e-6);
+  }
 }
 
 LoopResult run_loop(const Cycle& cycle, const LoopOptions& options, LoopSetup setup) {
@@ -109,6 +120,7 @@ LoopResult run_loop(const Cycle& cycle, const LoopOptions& options, LoopSetup se
   constexpr std::int64_t kLostWaitUs = 1000;
   std::uint32_t misses = 0;
   bool ecu_lost = false;
+  bool error_reported = false;
 
   StopSignal stop_guard;
   Progress progress("hhv " + std::string(to_string(options.mode)) + " " + cycle.name,
@@ -155,7 +167,7 @@ LoopResult run_loop(const Cycle& cycle, const LoopOptions& options, LoopSetup se
     // The plant takes the answer.
     if (realtime) {
       const std::uint64_t deadline = timer.next_deadline_us();
-      while (auto received = plant_bus->receive(until(deadline))) plant_take(plant, *received);
+      while (auto received = plant_bus->receive(until(deadline))) plant_take(plant, *received, error_reported);
       if (!timer.wait_next(StopSignal::flag())) {
         result.interrupted = true;
         break;
@@ -181,9 +193,9 @@ LoopResult run_loop(const Cycle& cycle, const LoopOptions& options, LoopSetup se
           resend_at = now + static_cast<std::uint64_t>(options.ecu_timeout.count());
         }
         auto received = plant_bus->receive(until(first ? std::min(give_up, resend_at) : give_up));
-        if (received) plant_take(plant, *received);
+        if (received) plant_take(plant, *received, error_reported);
       }
-      while (auto received = plant_bus->receive(microseconds(0))) plant_take(plant, *received);
+      while (auto received = plant_bus->receive(microseconds(0))) plant_take(plant, *received, error_reported);
       if (plant.command_received_for_current_step()) {
         if (ecu_lost) {
           std::fprintf(stderr, "hhv: the controller answers again at t = %.2f s\n",
@@ -201,7 +213,7 @@ LoopResult run_loop(const Cycle& cycle, const LoopOptions& options, LoopSetup se
                      static_cast<double>(std::min<std::int64_t>(kLostWaitUs, options.ecu_timeout.count())) / 1000.0);
       }
     } else {
-      while (auto received = plant_bus->receive(microseconds(0))) plant_take(plant, *received);
+      while (auto received = plant_bus->receive(microseconds(0))) plant_take(plant, *received, error_reported);
     }
 
     plant.advance();

@@ -161,7 +161,9 @@ std::string to_text(const LoopResult& r) {
     }
   }
   out << "  frames            sent " << r.frames.sent << ", received " << r.frames.received
-      << ", dropped " << r.frames.dropped << ", E2E errors " << r.frames.e2e_errors << "\n";
+      << ", dropped " << r.frames.dropped << ", E2E errors " << r.frames.e2e_errors;
+  if (r.frames.error_frames > 0) out << ", CAN error frames " << r.frames.error_frames;
+  out << "\n";
   out << "  command timeouts  " << s.command_timeouts << " (" << s.command_timeout_steps
       << " steps on the alpha_m = 0 fallback)\n";
   if (r.jitter) {
