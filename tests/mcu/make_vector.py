@@ -231,7 +231,8 @@ def main(argv=None):
             return 2
     if not args.no_hard_points:
         start = records[-1][0] + 1000000 if records else 0
-        records += hard_point_records(start)
+        hard = hard_point_records(start)
+        records += [(t, v, a) for t, v, a, _ in hard] if args.optimise else hard
     if args.controller:
         comment = f"controller run: cycle {args.cycle}, window {args.controller} s"
     elif args.cycle:
