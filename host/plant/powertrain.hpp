@@ -2,6 +2,7 @@
 // CVT, spur gear and differential, through the model library's relations (Eqs. 2.39–2.42, 2.59).
 #pragma once
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 
 #include "hhv/model/calibration.hpp"
@@ -17,6 +18,9 @@ struct PowertrainParams {
   /// after this many internal steps (10 = once per 10 ms control period at 1 ms steps) and
   /// whenever the CVT starts carrying power; everything else is evaluated every internal step.
   std::uint32_t efficiency_refresh_steps = 10;
+  /// ... and earlier when the point moved: the wheel speed, torque or α̂m by more than this
+  /// fraction of its value at the last refresh (the efficiencies are steep at small α̂m).
+  double efficiency_refresh_tolerance = 0.01;
 };
 
 /// The drivetrain's operating point in one internal step; engine-side fields as
@@ -40,7 +44,8 @@ struct PowertrainPoint {
 /// it gives the engine's operating point by the model library's relations (Eqs. 2.39, 2.40, 2.42,
 /// 2.56, 2.59, 3.1–3.2), algebraically rearranged so that an internal step costs at most two
 /// divides; the four unit efficiencies (Eq. 2.60) are cached between refreshes by the full
-/// hhv::model::evaluate_at_wheel. With α̂m = 0 (or ωw = 0) they are 1 in the model too, so the
+/// hhv::model::evaluate_at_wheel (every efficiency_refresh_steps, and as soon as the point moved
+/// by more than efficiency_refresh_tolerance). With α̂m = 0 (or ωw = 0) they are 1 in the model too, so the
 /// result equals the model's to rounding (a few ulps). With no positive drive torque the
 /// drivetrain is unloaded: no power through the CVT, whatever α̂m is (the thesis' drivetrain
 /// cannot regenerate), and the engine idles or turns with the gearbox.
@@ -104,7 +109,11 @@ class Powertrain {
       p.engine_torque_Nm = mechanical_Nm;                                    // Eq. 2.40
       p.engine_speed_rad_s = wheel_speed_rad_s * gearbox_ratio * model_.differential_ratio;
     } else {
-      if (!cache_valid_ || steps_since_refresh_ >= params_.efficiency_refresh_steps) {
+      const double tol = params_.efficiency_refresh_tolerance;
+      if (!cache_valid_ || steps_since_refresh_ >= params_.efficiency_refresh_steps ||
+          std::fabs(wheel_torque_Nm - ref_torque_Nm_) > tol * ref_torque_Nm_ ||
+          std::fabs(wheel_speed_rad_s - ref_speed_rad_s_) > tol * ref_speed_rad_s_ ||
+          std::fabs(alpha_m - ref_alpha_) > tol * ref_alpha_) {
         refresh(wheel_speed_rad_s, wheel_torque_Nm, gearbox_ratio, alpha_m);
       }
       ++steps_since_refresh_;
@@ -140,6 +149,9 @@ class Powertrain {
     loss_over_sf_ = (1.0 - sf) / sf;
     cache_valid_ = true;
     steps_since_refresh_ = 0;
+    ref_speed_rad_s_ = wheel_speed_rad_s;
+    ref_torque_Nm_ = wheel_torque_Nm;
+    ref_alpha_ = alpha_m;
     ++refreshes_;
   }
 
@@ -165,6 +177,7 @@ class Powertrain {
   double motor_torque_eff_ = 1.0;    ///< ηtm of the last refresh
   double loss_over_sf_ = 0.0;        ///< (1 − ηsηf)/(ηsηf) of the last refresh
   bool cache_valid_ = false;
+  double ref_speed_rad_s_ = 0.0, ref_torque_Nm_ = 0.0, ref_alpha_ = 0.0;  ///< point of the refresh
   std::uint32_t steps_since_refresh_ = 0;
   std::uint64_t refreshes_ = 0;
 };

@@ -111,3 +111,46 @@ TEST(PlantModel, NyccEnginePointsAreTheModelsConventionalVehicle) {
 }
 
 }  // namespace
+
+namespace {
+
+// With a constant α̂m > 0 the engine point is the model's at the actual α̂m, up to the unit
+// efficiencies being held for one control step (they are refreshed once per 10 ms).
+TEST(PlantModel, WithTheCvtEngagedTheEnginePointFollowsTheModelAtTheActualRatio) {
+  PlantCalibration cal;
+  Plant plant(cal, hhv::sim::builtin_cycle("ECE15"));
+  const auto bsfc = hhv::model::scaled_bsfc_polynomial(kCal);
+  double worst = 0.0;
+  std::size_t engaged = 0;
+  run(plant, constant_ecu(0.3), [&](const StepRecord& r) {
+    if (!(r.wheel_torque_Nm > 0.0) || !(r.motor_actual > 0.0) || !(r.wheel_speed_rad_s > 0.0)) return;
+    ++engaged;
+    const auto e = hhv::model::evaluate_at_wheel(kCal, bsfc, r.wheel_speed_rad_s, r.wheel_torque_Nm,
+                                                 hhv::model::gear_ratio(kCal, r.gear), r.motor_actual);
+    worst = std::max(worst, std::fabs(r.engine_power_W - e.engine_power_W) / e.engine_power_W);
+    ASSERT_NEAR(r.drivetrain_efficiency, e.drivetrain_efficiency, 0.01) << r.step;
+    ASSERT_NEAR(r.engine_torque_Nm, e.engine_torque_Nm, 0.01 * e.engine_torque_Nm) << r.step;
+  });
+  EXPECT_GT(engaged, plant.total_steps() / 4);
+  EXPECT_LT(worst, 0.01);  // held efficiencies: < 1 % of the engine power
+  EXPECT_GT(plant.summary().model_evaluations, engaged / 2);  // refreshed about once a step
+}
+
+TEST(PlantModel, CvtLimitsClipTheActualRatioAndAreCounted) {
+  const auto cycle = epa_cycle("hwycol.txt");
+  if (!cycle) GTEST_SKIP() << "HWFET not found: set HHV_SHARED_DIR to the folder holding cycles/";
+  Plant plant(PlantCalibration{}, *cycle);
+  run(plant, constant_ecu(1.0), [&](const StepRecord& r) {
+    ASSERT_LE(r.motor_actual, r.motor_ceiling + 1e-12) << r.step;
+    if (r.vehicle_speed_m_s * (1 / 0.305) * kCal.cvt_to_spur_ratio * kCal.differential_ratio >
+            PlantCalibration{}.cvt_limits.motor_max_speed_rad_s * 1.01 &&
+        r.wheel_torque_Nm > 0.0) {
+      ASSERT_EQ(r.motor_actual, 0.0) << r.step;  // motor over speed: hydraulic path closed
+    }
+  });
+  const auto s = plant.summary();
+  EXPECT_GT(s.motor_speed_limited_s, 10.0);  // HWFET runs above 23.4 m/s for minutes
+  EXPECT_GT(s.pump_speed_limited_s, 1.0);
+}
+
+}  // namespace
