@@ -357,8 +357,9 @@ inline constexpr SignalInfo kEcuStatusPredEffConventional = {
 }  // namespace signals
 
 /// PLANT_SYNC (0x080, PLANT, every 10 ms, E2E data ID 0x1101): Lockstep step marker: the plant
-/// sends it once per 10 ms simulation step, before the sensor frames of that step; the ECU answers
-/// with ECU_COMMAND echoing SyncStep.
+/// sends it once per 10 ms simulation step, after the sensor frames of that step (PLANT_WHEEL,
+/// PLANT_DEMAND, PLANT_ENGINE, PLANT_CVT), so that it marks the step as complete; the ECU steps on
+/// it and answers with ECU_COMMAND echoing SyncStep.
 /// The CRC (SyncCrc) is not a member: encode() computes it, decode() checks it.
 template <typename Real>
 struct PlantSync {
