@@ -2,6 +2,8 @@
 // transmit hook, and the per-run tallies of its state and faults.
 #include "sim/ecu_node.hpp"
 
+#include "plant/cvt_limits.hpp"
+
 namespace hhv::sim {
 
 EcuNode::EcuNode(const control::ControllerCalibration<double>& calibration, can::Bus& bus)
@@ -54,6 +56,12 @@ control::ControllerCalibration<double> ecu_calibration(control::Algorithm algori
   control::ControllerCalibration<double> cal{};
   cal.algorithm = algorithm;
   cal.step_period_s = step_period_s;
+  // The ECU knows the physical limits of the CVT it drives: those the plant simulates.
+  const plant::CvtLimitParams plant_limits{};
+  cal.cvt_limits.enabled = true;
+  cal.cvt_limits.pump_max_speed_rad_s = plant_limits.pump_max_speed_rad_s;
+  cal.cvt_limits.motor_max_speed_rad_s = plant_limits.motor_max_speed_rad_s;
+  cal.cvt_limits.max_pressure_Pa = plant_limits.max_pressure_Pa;
   return cal;
 }
 

@@ -50,7 +50,7 @@ class EcuNode {
 };
 
 /// The controller calibration for an algorithm name ("optimal" or "thesis") with the project's
-/// defaults; `step_period_s` is the control period.
+/// defaults and the plant's CVT limits switched on; `step_period_s` is the control period.
 control::ControllerCalibration<double> ecu_calibration(control::Algorithm algorithm,
                                                        double step_period_s);
 

@@ -4,6 +4,7 @@
 #include <cstdint>
 
 #include "hhv/model/calibration.hpp"
+#include "hhv/model/cvt_limits.hpp"
 #include "hhv/model/optimiser.hpp"
 
 namespace hhv::control {
@@ -42,6 +43,10 @@ struct ControllerCalibration {
   Algorithm algorithm = Algorithm::optimal;
   /// Settings of optimise_at_wheel (1 + 8 + 16 + 2 = 27 evaluations by default).
   hhv::model::OptimiserSettings optimiser{};
+  /// The CVT's physical limits (pump and motor speed, pressure), which the thesis' model lacks:
+  /// the optimum is held to the largest α̂m they allow. Values: the plant's units (6000 rpm,
+  /// 350 bar); off by default, the thesis' unlimited CVT (`enabled = true` to use them).
+  hhv::model::CvtLimits<Real> cvt_limits{};
   /// Per-input timeouts (default 3 × 10 ms). Each must be > 0.
   InputTimeouts timeouts{};
   /// DEGRADED → STANDBY after this many consecutive steps in which every input is valid.

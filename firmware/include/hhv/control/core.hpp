@@ -147,6 +147,26 @@ void core_step(const ControllerCalibration<Real>& cal, const hhv::model::BsfcPol
                  ? hhv::model::thesis_choice_at_wheel(cal.model, bsfc, w, torque, xi)
                  : hhv::model::optimise_at_wheel(cal.model, bsfc, w, torque, xi, cal.optimiser);
     ran = true;
+    // The CVT's physical limits: an optimum above the ceiling is replaced by the ceiling
+    // itself (the efficiency rises towards the optimum, Section 4.3) when that is feasible and
+    // better than α̂m = 0, else by α̂m = 0. Costs at most one evaluation more.
+    const Real ceiling = hhv::model::cvt_alpha_ceiling(cal.model, cal.cvt_limits, w, torque);
+    if (choice.motor_displacement_ratio > ceiling) {
+      choice.motor_displacement_ratio = Real(0);
+      choice.at_choice = choice.conventional;
+      if (ceiling > Real(0)) {
+        const hhv::model::Evaluation<Real> at_ceiling =
+            hhv::model::evaluate_at_wheel(cal.model, bsfc, w, torque, xi, ceiling);
+        ++choice.evaluations;
+        const bool beats_conventional =
+            !choice.conventional.engine_feasible() ||
+            at_ceiling.overall_efficiency > choice.conventional.overall_efficiency;
+        if (at_ceiling.engine_feasible() && beats_conventional) {
+          choice.motor_displacement_ratio = ceiling;
+          choice.at_choice = at_ceiling;
+        }
+      }
+    }
     out.model_evaluations = choice.evaluations;
     const bool conventional_feasible = choice.conventional.engine_feasible();
     const Real eta_star = choice.at_choice.overall_efficiency;

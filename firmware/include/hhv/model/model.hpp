@@ -3,6 +3,7 @@
 #pragma once
 
 #include "calibration.hpp"
+#include "cvt_limits.hpp"
 #include "drivetrain.hpp"
 #include "engine.hpp"
 #include "fzero.hpp"
