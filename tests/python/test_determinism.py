@@ -16,13 +16,33 @@ HHV = BIN / "hhv"
 WALL_CLOCK_KEYS = ("wall", "realtime_factor", "elapsed")
 
 
+def newest_source_mtime() -> float:
+    """Modification time of the newest file `hhv` is built from (host/, firmware/include/)."""
+    newest = 0.0
+    for root in (SOURCE / "host", SOURCE / "firmware" / "include"):
+        for f in root.rglob("*"):
+            if f.suffix in (".cpp", ".hpp", ".h", ".txt"):
+                newest = max(newest, f.stat().st_mtime)
+    return newest
+
+
+def up_to_date(tree: Path) -> bool:
+    """True if `tree`'s hhv was linked after the newest source change: built from these sources."""
+    exe = tree / "bin" / "hhv"
+    return exe.exists() and exe.stat().st_mtime >= newest_source_mtime()
+
+
 def other_builds():
-    """Other build trees' hhv (a different build type of the same checkout), if built."""
+    """Other build trees' hhv (a different build type of the same sources): only trees that
+    are up to date with the sources, like this one, are compared; a stale tree would differ
+    for the honest reason that its sources do."""
     mine = BIN.parent.name
+    if not up_to_date(BIN.parent):
+        return []
     out = []
     for tree in ("build", "build-asan", "build-debug"):
         exe = SOURCE / tree / "bin" / "hhv"
-        if tree != mine and exe.exists():
+        if tree != mine and exe.exists() and up_to_date(SOURCE / tree):
             out.append(exe)
     return out
 
@@ -83,7 +103,7 @@ def test_lockstep_run_is_byte_identical_across_build_types(tmp_path, controller)
     others = other_builds()
     if not has("run") or not others:
         pytest.skip("needs 'hhv run' in this build and another build tree (build/, build-asan/, "
-                    "build-debug/) of the same sources")
+                    "build-debug/), both linked after the newest source change")
     mine = lockstep_run(HHV, tmp_path / "mine", controller)
     for exe in others:
         theirs = lockstep_run(exe, tmp_path / exe.parent.parent.name, controller)
