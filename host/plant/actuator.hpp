@@ -30,10 +30,11 @@ class Actuator {
                                                  : 1.0),
         max_delta_(params.rate_limit_per_s > 0.0 ? params.rate_limit_per_s * dt_s : 1e300) {}
 
-  /// One step towards `command` (clamped to [0, 1]) with the position clipped to [0, ceiling].
-  /// Returns true when the ceiling cut the position this step. Cost: ~8 flops.
-  bool step(double command, double ceiling) {
-    const double target = std::clamp(command, 0.0, 1.0);
+  /// One step towards `command` (clamped to [floor, 1]) with the position clipped to
+  /// [floor, ceiling]; floor is 0 (the thesis' motor) or −1 (the motor pumping into the
+  /// accumulator). Returns true when the ceiling cut the position this step. Cost: ~8 flops.
+  bool step(double command, double ceiling, double floor = 0.0) {
+    const double target = std::clamp(command, floor, 1.0);
     const double delta = std::clamp((target - position_) * lag_factor_, -max_delta_, max_delta_);
     double next = position_ + delta;
     // The exponential approach never ends: within kSettle of the target it has arrived (so a
@@ -42,7 +43,7 @@ class Actuator {
     const double top = std::clamp(ceiling, 0.0, 1.0);
     const bool clipped = next > top;
     if (clipped) next = top;
-    position_ = std::max(0.0, next);
+    position_ = std::max(floor, next);
     return clipped;
   }
 

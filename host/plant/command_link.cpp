@@ -57,8 +57,10 @@ void CommandLink::on_frame(const can::Frame& frame, std::uint64_t plant_step) {
     has_command_ = true;
     answered_step_ = answered;
     if (cmd.cmd_valid) {
-      // Negative ratios are reserved for the accumulator; this drivetrain has none.
-      alpha_m_ = cmd.cmd_motor_displacement < 0.0 ? 0.0 : cmd.cmd_motor_displacement;
+      // Negative ratios pump into the accumulator; without one they are cut to 0.
+      alpha_m_ = (cmd.cmd_motor_displacement < 0.0 && !allow_negative_)
+                     ? 0.0
+                     : cmd.cmd_motor_displacement;
     } else {
       ++counters_.commands_invalid;
       alpha_m_ = 0.0;

@@ -39,7 +39,9 @@ class CommandLink {
  public:
   /// `timeout_steps`: a command stays usable for this many control steps after the step it
   /// answers (3 = 30 ms at 10 ms). Costs nothing.
-  explicit CommandLink(std::uint32_t timeout_steps) : timeout_steps_(timeout_steps) {}
+  /// `allow_negative`: α̂m < 0 is taken (the accumulator mode), else it is cut to 0.
+  explicit CommandLink(std::uint32_t timeout_steps, bool allow_negative = false)
+      : timeout_steps_(timeout_steps), allow_negative_(allow_negative) {}
 
   /// Takes one frame from the bus while the plant is in control step `plant_step`. ECU_COMMAND is
   /// used if it passes E2E (CRC, DLC, counter not repeated), decodes within range, and echoes
@@ -67,6 +69,7 @@ class CommandLink {
                   hhv::can::E2eReceiverState& state);
 
   std::uint32_t timeout_steps_;
+  bool allow_negative_ = false;
   bool has_command_ = false;
   std::uint64_t answered_step_ = 0;
   double alpha_m_ = 0.0;

@@ -7,7 +7,8 @@ namespace hhv::plant {
 
 /// Energies in J, accumulated per internal step. Balance:
 ///   fuel = engine_loss + drivetrain_loss + wheel_drive            (engine and drivetrain side)
-///   wheel_drive = aero + rolling + brake + grade + Δkinetic         (vehicle side)
+///   wheel_drive = aero + rolling + brake + grade + Δkinetic + regen (vehicle side)
+/// With the accumulator, hydraulic_loss + Δaccumulator are sinks too (docs/accumulator.md).
 /// The first line holds by the definition of the two losses at each step (fuel power − brake
 /// power, brake power − wheel power); the second is what the vehicle's integration must honour.
 /// closure_error_pct() compares the fuel energy with the sum of all sinks.
@@ -24,11 +25,19 @@ struct EnergyLedger {
   double grade_J = 0.0;            ///< ∫ m g sin β v dt
   double kinetic_start_J = 0.0;    ///< ½ (m + 2J/r²) v² at the start
   double kinetic_end_J = 0.0;      ///< the same at the end (updated every step)
+  // The accumulator mode (all 0 without it): the motor's shaft work into the hydraulics is the
+  // regenerative braking plus the engine's charging torque; what the gas did not store is loss.
+  double regen_J = 0.0;             ///< ∫ 2 Tregen ωw dt, braking work taken by the motor
+  double hydraulic_loss_J = 0.0;    ///< motor shaft work in − Δ(stored energy), ≥ 0
+  double accumulator_start_J = 0.0; ///< gas energy at the start (from the precharge state)
+  double accumulator_end_J = 0.0;   ///< the same at the end (updated every step)
 
-  /// Sum of all sinks of the fuel energy, J. Costs 8 adds.
+  /// Sum of all sinks of the fuel energy, J (the accumulator's terms are 0 without it).
+  /// Costs 11 adds.
   double sinks_J() const {
     return engine_loss_J + drivetrain_loss_J + aero_J + rolling_J + brake_J + grade_J +
-           (kinetic_end_J - kinetic_start_J);
+           (kinetic_end_J - kinetic_start_J) + hydraulic_loss_J +
+           (accumulator_end_J - accumulator_start_J);
   }
   /// fuel − sinks, J. Costs 9 adds.
   double residual_J() const { return fuel_J - sinks_J(); }
@@ -40,7 +49,7 @@ struct EnergyLedger {
   /// wheel work × 100; 0 when there was none. Costs 6 adds and a divide.
   double wheel_closure_error_pct() const {
     const double r = wheel_drive_J - (aero_J + rolling_J + brake_J + grade_J +
-                                      (kinetic_end_J - kinetic_start_J));
+                                      (kinetic_end_J - kinetic_start_J) + regen_J);
     return wheel_drive_J > 0.0 ? 100.0 * std::fabs(r) / wheel_drive_J : 0.0;
   }
 };

@@ -47,6 +47,28 @@ std::uint32_t checked_substeps(const PlantCalibration& cal, const hhv::sim::Cycl
   return static_cast<std::uint32_t>(n);
 }
 
+/// Checks the accumulator's parameters when it is enabled; throws std::invalid_argument.
+const AccumulatorParams& checked_accumulator(const AccumulatorParams& a) {
+  if (!a.enabled) return a;
+  auto bad = [](const std::string& what) {
+    throw std::invalid_argument("plant calibration: accumulator." + what);
+  };
+  if (!(a.gas_volume_m3 > 0.0)) bad("gas_volume_m3 = " + fmt(a.gas_volume_m3) + " must be > 0 (use 0.015)");
+  if (!(a.precharge_pressure_Pa > 0.0 && a.precharge_pressure_Pa < a.min_pressure_Pa))
+    bad("precharge_pressure_Pa = " + fmt(a.precharge_pressure_Pa) +
+        " must be in (0, min_pressure_Pa) (use 0.9 x min_pressure_Pa)");
+  if (!(a.min_pressure_Pa < a.max_pressure_Pa))
+    bad("min_pressure_Pa must be below max_pressure_Pa (use 120e5 and 350e5)");
+  if (!(a.polytropic_index >= 1.0 && a.polytropic_index <= 1.7) || a.polytropic_index == 1.0)
+    bad("polytropic_index = " + fmt(a.polytropic_index) + " must be in (1, 1.7] (use 1.4)");
+  if (!(a.initial_soc >= 0.0 && a.initial_soc <= 1.0))
+    bad("initial_soc = " + fmt(a.initial_soc) + " must be in [0, 1] (use 0.5)");
+  if (!(a.motor_volumetric_efficiency > 0.0 && a.motor_volumetric_efficiency <= 1.0) ||
+      !(a.motor_torque_efficiency > 0.0 && a.motor_torque_efficiency <= 1.0))
+    bad("motor efficiencies must be in (0, 1] (use 0.95 and 0.93)");
+  return a;
+}
+
 }  // namespace
 
 Plant::Plant(const PlantCalibration& cal, const hhv::sim::Cycle& cycle)
@@ -66,7 +88,9 @@ Plant::Plant(const PlantCalibration& cal, const hhv::sim::Cycle& cycle)
       actuator_(cal_.actuator, cal_.internal_step_s),
       cvt_(cal_.model, cal_.cvt_limits),
       link_(static_cast<std::uint32_t>(
-          std::max(1.0, std::round(cal.command_timeout_s / cal.control_period_s)))) {
+                std::max(1.0, std::round(cal.command_timeout_s / cal.control_period_s))),
+            cal.accumulator.enabled),
+      accumulator_(checked_accumulator(cal.accumulator)) {
   // The internal step is control_period / substeps exactly, so steps add up to the period.
   dt_s_ = cal_.control_period_s / substeps_;
   const CycleSample ref = reference_.sample(0.0);
@@ -82,6 +106,13 @@ Plant::Plant(const PlantCalibration& cal, const hhv::sim::Cycle& cycle)
   record_.engine_speed_rad_s = engine_.state().speed_rad_s;
   record_.fuel_rate_g_s = engine_.state().fuel_rate_g_s;
   record_.pressure_Pa = last_cvt_.pressure_Pa;
+  if (cal_.accumulator.enabled) {
+    last_cvt_.pressure_Pa = accumulator_.pressure_Pa();  // the CVT's P is the accumulator's
+    record_.pressure_Pa = record_.accumulator_pressure_Pa = accumulator_.pressure_Pa();
+    record_.soc = soc_start_ = accumulator_.soc();
+    ledger_.accumulator_start_J = ledger_.accumulator_end_J = accumulator_.energy_J();
+    accumulator_pressure_min_Pa_ = accumulator_pressure_max_Pa_ = accumulator_.pressure_Pa();
+  }
 }
 
 void Plant::emit_frames(std::vector<hhv::can::Frame>& out) {
@@ -110,6 +141,10 @@ void Plant::on_frame(const hhv::can::Frame& f, std::uint64_t /*now_us*/) {
 
 void Plant::advance() {
   if (finished()) return;
+  if (cal_.accumulator.enabled) {
+    advance_accumulator();
+    return;
+  }
   const hhv::model::Calibration<double>& m = cal_.model;
 
   // Phase 0 (once per control step): the command and the gear.
@@ -292,6 +327,23 @@ PlantSummary Plant::summary() const {
   s.e2e_errors = link_.counters().e2e_errors();
   s.sensor_saturations = sensors_.counters().saturated_values;
   s.model_evaluations = powertrain_.refreshes();
+  s.corrected_fuel_g = s.fuel_g;
+  s.corrected_fuel_economy_mpg = s.fuel_economy_mpg;
+  if (cal_.accumulator.enabled) {
+    s.accumulator = true;
+    s.soc_start = soc_start_;
+    s.soc_end = accumulator_.soc();
+    s.accumulator_pressure_min_Pa = accumulator_pressure_min_Pa_;
+    s.accumulator_pressure_max_Pa = accumulator_pressure_max_Pa_;
+    s.accumulator_full_s = accumulator_full_s_;
+    s.accumulator_empty_s = accumulator_empty_s_;
+    const double delta_J = ledger_.accumulator_end_J - ledger_.accumulator_start_J;
+    s.corrected_fuel_g =
+        s.fuel_g - delta_J / (cal_.accumulator.correction_engine_efficiency * fuel_J_per_g_);
+    const double corrected_gallons =
+        s.corrected_fuel_g * 1e-3 / cal_.model.fuel_density_kg_m3 / 0.003785411784;
+    s.corrected_fuel_economy_mpg = corrected_gallons > 0.0 ? miles / corrected_gallons : 0.0;
+  }
   return s;
 }
 

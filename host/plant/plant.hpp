@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "hhv/can/frame.hpp"
+#include "plant/accumulator.hpp"
 #include "plant/actuator.hpp"
 #include "plant/command_link.hpp"
 #include "plant/cvt_limits.hpp"
@@ -83,6 +84,10 @@ class Plant {
   const hhv::can::EcuStatus<double>& last_ecu_status() const { return link_.last_status(); }
 
  private:
+  /// advance() with the accumulator (cal_.accumulator.enabled): the motor works both ways on
+  /// the accumulator, the engine drives through the mechanical path. docs/accumulator.md.
+  void advance_accumulator();
+
   PlantCalibration cal_;
   hhv::sim::Cycle cycle_;
   double dt_s_;
@@ -101,6 +106,9 @@ class Plant {
   SensorBus sensors_;
   CommandLink link_;
   EnergyLedger ledger_{};
+  Accumulator accumulator_;
+  double accumulator_pressure_min_Pa_ = 0.0, accumulator_pressure_max_Pa_ = 0.0,
+         accumulator_full_s_ = 0.0, accumulator_empty_s_ = 0.0, soc_start_ = 0.0;
 
   std::uint64_t step_index_ = 0;
   int gear_ = 1;

@@ -4,6 +4,7 @@
 #include <cstdint>
 
 #include "hhv/model/calibration.hpp"
+#include "plant/accumulator.hpp"
 #include "plant/actuator.hpp"
 #include "plant/cvt_limits.hpp"
 #include "plant/driver.hpp"
@@ -28,6 +29,9 @@ struct PlantCalibration {
   /// false: no controller on the bus (`hhv run --controller off`): the fallback α̂m = 0 is the
   /// plan, not a fault, and is not counted as a timeout.
   bool expect_controller = true;
+  /// The hydraulic accumulator and regenerative braking (issue 9, docs/accumulator.md); off by
+  /// default: the thesis' drivetrain, every default result unchanged.
+  AccumulatorParams accumulator{};
 };
 
 }  // namespace hhv::plant

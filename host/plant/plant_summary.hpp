@@ -38,6 +38,17 @@ struct PlantSummary {
   std::uint64_t e2e_errors = 0;             ///< on ECU frames: CRC, DLC, counter, range
   std::uint64_t sensor_saturations = 0;     ///< plant values clipped to their DBC range
   std::uint64_t model_evaluations = 0;      ///< full evaluate_at_wheel calls (efficiency refresh)
+  // The accumulator mode (zeros without it).
+  bool accumulator = false;                 ///< the run had the accumulator
+  double soc_start = 0.0, soc_end = 0.0;    ///< state of charge, 0..1
+  double accumulator_pressure_min_Pa = 0.0; ///< lowest pressure seen (≥ p_min)
+  double accumulator_pressure_max_Pa = 0.0; ///< highest pressure seen (≤ p_max)
+  double accumulator_full_s = 0.0;          ///< time α̂m < 0 was cut because of p_max
+  double accumulator_empty_s = 0.0;         ///< time α̂m > 0 was cut because of p_min
+  /// fuel_g − Δ(stored energy) / (correction_engine_efficiency × LHV): the fuel the run would
+  /// have burnt ending at its starting charge. Equals fuel_g without the accumulator.
+  double corrected_fuel_g = 0.0;
+  double corrected_fuel_economy_mpg = 0.0;  ///< the economy of corrected_fuel_g
 };
 
 }  // namespace hhv::plant

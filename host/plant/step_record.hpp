@@ -37,6 +37,10 @@ struct StepRecord {
   bool command_timed_out = false;     ///< fallback to α̂m = 0 for lack of a command
   bool torque_limited = false;        ///< the driver's request was cut to max_wheel_torque_Nm
   bool idle_fuel = false;             ///< fuel at the idle floor
+  // The accumulator mode (zeros without it; not in the default CSV).
+  double accumulator_pressure_Pa = 0.0;
+  double soc = 0.0;                   ///< 0..1
+  double regen_torque_Nm = 0.0;       ///< braking torque per wheel taken by the motor (≥ 0)
 };
 
 }  // namespace hhv::plant

@@ -1,0 +1,133 @@
+// Plant tests of the accumulator mode (issue 9): the gas law, the pressure limits, regenerative
+// braking, and the energy ledger closing with the accumulator's stored energy in the books.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "plant/accumulator.hpp"
+#include "test_plant_support.hpp"
+
+namespace hhv::plant {
+namespace {
+
+using testing::run;
+using testing::ScriptedEcu;
+
+PlantCalibration accumulator_calibration(double initial_soc = 0.5) {
+  PlantCalibration cal;
+  cal.accumulator.enabled = true;
+  cal.accumulator.initial_soc = initial_soc;
+  return cal;
+}
+
+/// A rule-based ECU on the plant's own records: α̂m = −1 while the driver brakes, +1 while
+/// the driver drives. It is deliberately greedy so that both pressure limits are reached.
+ScriptedEcu greedy_ecu(const Plant& plant) {
+  return [&plant](std::uint64_t, const std::vector<can::Frame>&) -> std::optional<double> {
+    const double demand = plant.last_record().wheel_torque_demand_Nm;
+    return demand < 0.0 ? -1.0 : (demand > 0.0 ? 1.0 : 0.0);
+  };
+}
+
+TEST(AccumulatorGas, PolytropicLawAndStateOfCharge) {
+  AccumulatorParams p;
+  Accumulator acc(p);
+  EXPECT_NEAR(acc.soc(), 0.5, 1e-9);
+  acc.set_soc(0.0);
+  EXPECT_NEAR(acc.pressure_Pa(), p.min_pressure_Pa, 1e-3 * p.min_pressure_Pa);
+  acc.set_soc(1.0);
+  EXPECT_NEAR(acc.pressure_Pa(), p.max_pressure_Pa, 1e-3 * p.max_pressure_Pa);
+  // p V^n is the precharge's constant at any state.
+  acc.set_soc(0.37);
+  EXPECT_NEAR(acc.pressure_Pa() * std::pow(acc.volume_m3(), p.polytropic_index),
+              p.precharge_pressure_Pa * std::pow(p.gas_volume_m3, p.polytropic_index),
+              1e-9 * p.precharge_pressure_Pa);
+  // The stored energy's change equals ∫ p dV for a small compression (trapezoid).
+  const double v0 = acc.volume_m3(), p0 = acc.pressure_Pa(), e0 = acc.energy_J();
+  acc.flow_out(-1e-5);
+  const double work = 0.5 * (p0 + acc.pressure_Pa()) * 1e-5;
+  EXPECT_NEAR(acc.energy_J() - e0, work, 1e-6 * work);
+  EXPECT_LT(acc.volume_m3(), v0);
+  // The usable energy of the documented sizing (docs/accumulator.md: ~149 kJ).
+  EXPECT_GT(acc.usable_energy_J(), 140e3);
+  EXPECT_LT(acc.usable_energy_J(), 160e3);
+  // Flows never leave the working range.
+  acc.flow_out(1.0);
+  EXPECT_NEAR(acc.pressure_Pa(), p.min_pressure_Pa, 1e-6 * p.min_pressure_Pa);
+  acc.flow_out(-1.0);
+  EXPECT_NEAR(acc.pressure_Pa(), p.max_pressure_Pa, 1e-6 * p.max_pressure_Pa);
+}
+
+TEST(AccumulatorPlant, BadCalibrationIsOneClearError) {
+  PlantCalibration cal = accumulator_calibration();
+  cal.accumulator.precharge_pressure_Pa = 200e5;  // above p_min
+  try {
+    Plant plant(cal, hhv::sim::builtin_cycle("ECE15"));
+    FAIL() << "no error";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("precharge_pressure_Pa"), std::string::npos);
+  }
+}
+
+class AccumulatorCycles : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(AccumulatorCycles, EnergyClosesAndPressureLimitsHold) {
+  const auto cycle = testing::epa_cycle(GetParam());
+  if (!cycle) GTEST_SKIP() << "no EPA cycles under HHV_SHARED_DIR";
+  for (const double soc0 : {0.05, 0.5, 0.95}) {
+    const PlantCalibration cal = accumulator_calibration(soc0);
+    Plant plant(cal, *cycle);
+    double p_lo = 1e300, p_hi = 0.0, regen_seen = 0.0;
+    bool negative_seen = false;
+    run(plant, greedy_ecu(plant), [&](const StepRecord& r) {
+      p_lo = std::min(p_lo, r.accumulator_pressure_Pa);
+      p_hi = std::max(p_hi, r.accumulator_pressure_Pa);
+      regen_seen = std::max(regen_seen, r.regen_torque_Nm);
+      negative_seen = negative_seen || r.motor_actual < 0.0;
+      ASSERT_GE(r.brake_torque_Nm, -1e-9);
+      ASSERT_GE(r.soc, -1e-12);
+      ASSERT_LE(r.soc, 1.0 + 1e-12);
+    });
+    const PlantSummary s = plant.summary();
+    const auto& a = cal.accumulator;
+    EXPECT_GE(p_lo, a.min_pressure_Pa * (1.0 - 1e-12)) << soc0;
+    EXPECT_LE(p_hi, a.max_pressure_Pa * (1.0 + 1e-12)) << soc0;
+    EXPECT_GE(s.accumulator_pressure_min_Pa, a.min_pressure_Pa * (1.0 - 1e-12));
+    EXPECT_LE(s.accumulator_pressure_max_Pa, a.max_pressure_Pa * (1.0 + 1e-12));
+    EXPECT_TRUE(negative_seen);
+    EXPECT_GT(regen_seen, 0.0);
+    EXPECT_GT(s.energy.regen_J, 0.0);
+    EXPECT_GE(s.energy.hydraulic_loss_J, 0.0);
+    EXPECT_LT(s.closure_error_pct, 0.5) << soc0;
+    EXPECT_LT(s.energy.wheel_closure_error_pct(), 0.5) << soc0;
+    EXPECT_LT(s.speed_error_max_mps, 1.0) << soc0;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Epa, AccumulatorCycles, ::testing::Values("nycccol.txt", "hwycol.txt"));
+
+TEST(AccumulatorPlant, TheGreedyEcuReachesBothLimitsAndIsHeldThere) {
+  const auto cycle = testing::epa_cycle("nycccol.txt");
+  if (!cycle) GTEST_SKIP() << "no EPA cycles under HHV_SHARED_DIR";
+  // Full at the start: braking cannot store more; empty: driving cannot draw.
+  Plant full(accumulator_calibration(1.0), *cycle);
+  run(full, [](std::uint64_t, const std::vector<can::Frame>&) { return std::optional<double>(-1.0); });
+  EXPECT_GT(full.summary().accumulator_full_s, 0.0);
+  EXPECT_LE(full.summary().accumulator_pressure_max_Pa, 350e5 * (1.0 + 1e-12));
+  Plant empty(accumulator_calibration(0.0), *cycle);
+  run(empty, [](std::uint64_t, const std::vector<can::Frame>&) { return std::optional<double>(1.0); });
+  EXPECT_GT(empty.summary().accumulator_empty_s, 0.0);
+  EXPECT_GE(empty.summary().accumulator_pressure_min_Pa, 120e5 * (1.0 - 1e-12));
+}
+
+TEST(AccumulatorPlant, WithoutTheFlagNegativeCommandsAreCutToZero) {
+  Plant plant(PlantCalibration{}, hhv::sim::builtin_cycle("ECE15"));
+  run(plant, [](std::uint64_t, const std::vector<can::Frame>&) { return std::optional<double>(-0.8); },
+      [](const StepRecord& r) { ASSERT_EQ(r.motor_actual, 0.0); });
+  EXPECT_EQ(plant.summary().energy.regen_J, 0.0);
+  EXPECT_FALSE(plant.summary().accumulator);
+  EXPECT_EQ(plant.summary().corrected_fuel_g, plant.summary().fuel_g);
+}
+
+}  // namespace
+}  // namespace hhv::plant
