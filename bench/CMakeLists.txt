@@ -5,6 +5,10 @@ if(HHV_BENCH_SOURCES)
   target_link_libraries(hhv_bench PRIVATE hhv_host benchmark::benchmark benchmark::benchmark_main)
 endif()
 
+# Raw-socket CAN ping-pong, the baseline of bench/vcan_roundtrip.sh (plant⇄ecu round trips on vcan).
+add_executable(vcan_pingpong ${CMAKE_CURRENT_SOURCE_DIR}/vcan_pingpong.cpp)
+hhv_warnings(vcan_pingpong)
+
 # Deterministic cost counter (evaluations, and instructions under callgrind) of the α̂m choosers.
 find_package(CLI11 REQUIRED)
 add_executable(hhv_optimiser_cost ${CMAKE_CURRENT_SOURCE_DIR}/optimiser_cost.cpp)

@@ -20,6 +20,9 @@ add_subdirectory(tools)
 # Closed-loop tests (tests/loop): plant and controller on the loopback bus.
 add_subdirectory(loop)
 
+# HIL tests on real vcan (tests/hil): one CTest test, one vcan VM boot, label no-asan.
+add_subdirectory(hil)
+
 # Python tests (pytest) live in tests/python and tests/hil; each file is one CTest test.
 function(hhv_pytest name file)
   add_test(NAME ${name}

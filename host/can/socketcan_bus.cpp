@@ -233,6 +233,11 @@ std::optional<ReceivedFrame> SocketCanBus::receive(std::chrono::microseconds tim
       }
       return received;
     }
+    if (got < 0 && errno == ENETDOWN) {
+      // `ip link set down`: the kernel reports it once; the socket stays bound and carries frames
+      // again after `ip link set up`. Not fatal: sends meanwhile fail (counted as dropped).
+      return std::nullopt;
+    }
     if (got < 0 && errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR) {
       throw BusError("CAN interface '" + interface_ + "': receive failed: " + errno_text(errno) +
                      " (is the interface still up? 'ip link show " + interface_ + "')");
@@ -243,10 +248,12 @@ std::optional<ReceivedFrame> SocketCanBus::receive(std::chrono::microseconds tim
                    static_cast<long>((timeout.count() % 1000000) * 1000)};
     const int ready = ::ppoll(waits, 2, &limit, nullptr);
     if (ready <= 0 || (waits[1].revents & POLLIN) != 0) return std::nullopt;  // timeout/EINTR/shutdown
-    if ((waits[0].revents & (POLLERR | POLLHUP | POLLNVAL)) != 0 && (waits[0].revents & POLLIN) == 0) {
+    if ((waits[0].revents & (POLLHUP | POLLNVAL)) != 0 && (waits[0].revents & POLLIN) == 0) {
       throw BusError("CAN interface '" + interface_ + "' failed (went down or was removed): check "
                      "'ip link show " + interface_ + "'");
     }
+    // POLLERR: the socket's pending error (ENETDOWN: link down, ENODEV: interface removed) is
+    // read by the recvmsg above on the next pass; only ENODEV and the like are fatal.
     timeout = std::chrono::microseconds(0);  // one wait per call; the frame is read above
   }
 }

@@ -1,0 +1,247 @@
+# Shared pieces of the HIL tests on real vcan: paths, the short cycle, a python-can recorder and
+# a python-can "plant" peer that drives `hhv ecu` frame by frame (E2E via tools/hhv_trace/e2e.py).
+"""Fixtures and helpers for tests/hil. Every test needs a real SocketCAN vcan0 (and vcan1):
+run them through `tools/vcan-vm -- .venv/bin/python -m pytest -q tests/hil` (CTest does)."""
+import json
+import os
+import signal
+import socket
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pytest
+
+SOURCE = Path(os.environ.get("HHV_SOURCE_DIR", Path(__file__).resolve().parents[2])).resolve()
+BIN = Path(os.environ.get("HHV_BIN", SOURCE / "build" / "bin")).resolve()
+HHV = BIN / "hhv"
+DBC = SOURCE / "can_dbc" / "hhv.dbc"
+sys.path.insert(0, str(SOURCE / "tools"))
+
+from hhv_trace import e2e  # noqa: E402  (the project's Python twin of hhv::can::e2e)
+
+# A 23 s cycle: a start, a short cruise at 15 mph, a stop (EPA schedule format, mph).
+SPEEDS_MPH = [0, 0, 2, 4, 6, 8, 10, 12, 14, 15, 15, 15, 15, 15, 15, 14, 12, 10, 8, 6, 4, 2, 0, 0]
+CYCLE_STEPS = (len(SPEEDS_MPH) - 1) * 100
+
+# The DBC's message names by ID and the states of EcuState.
+INIT, STANDBY, ACTIVE, DEGRADED = 0, 1, 2, 3
+SENSOR_MESSAGES = ("PLANT_WHEEL", "PLANT_DEMAND", "PLANT_ENGINE", "PLANT_CVT")
+SO_RCVBUFFORCE = getattr(socket, "SO_RCVBUFFORCE", 33)
+RECORDER_RCVBUF_BYTES = 64 << 20
+
+
+def has_interface(name):
+    return Path(f"/sys/class/net/{name}").exists()
+
+
+@pytest.fixture(scope="session", autouse=True)
+def needs_vcan():
+    """Skips the whole directory where vcan0/vcan1 do not exist (e.g. this host outside the VM)."""
+    if not (has_interface("vcan0") and has_interface("vcan1")):
+        pytest.skip("no vcan0/vcan1 here: run through 'tools/vcan-vm -- .venv/bin/python -m pytest "
+                    "-q tests/hil' (the CTest test hil.vcan does)")
+    if not HHV.is_file():
+        pytest.fail(f"{HHV} is not built: run 'cmake --build --preset default'")
+
+
+@pytest.fixture(scope="session")
+def db():
+    cantools = pytest.importorskip("cantools")
+    return cantools.database.load_file(str(DBC))
+
+
+@pytest.fixture(scope="session")
+def cycle_file(tmp_path_factory):
+    path = tmp_path_factory.mktemp("cycle") / "short.txt"
+    lines = ["short HIL cycle", "seconds\tmph"] + [f"{t}\t{v}" for t, v in enumerate(SPEEDS_MPH)]
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+@pytest.fixture(scope="session")
+def loopback(cycle_file, tmp_path_factory):
+    """The loopback lockstep run of the same cycle: JSON and CSV rows (the reference)."""
+    out = tmp_path_factory.mktemp("loopback")
+    r = subprocess.run([str(HHV), "run", "--cycle", str(cycle_file), "--json", "--no-baseline",
+                        "--no-progress", "--csv", str(out / "run.csv")],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    return json.loads(r.stdout), read_csv(out / "run.csv")
+
+
+def read_csv(path):
+    import csv
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def data_id(db, name):
+    return int(db.get_message_by_name(name).dbc.attributes["E2EDataId"].value)
+
+
+class Recorder:
+    """Records every frame on `channel` with python-can in a background thread. It survives the
+    interface going down (python-can raises CanOperationError 'Network is down' once)."""
+
+    def __init__(self, channel):
+        import can
+        self.can = can
+        self.bus = can.Bus(interface="socketcan", channel=channel, receive_own_messages=False)
+        # A large receive queue: the Python reader in a TCG VM lags behind bursts, and the default
+        # socket buffer (~200 frames) would overflow and lose frames. Root may force the size.
+        self.bus.socket.setsockopt(socket.SOL_SOCKET, SO_RCVBUFFORCE, RECORDER_RCVBUF_BYTES)
+        self.messages = []
+        self.link_errors = 0
+        self._lock = threading.Lock()
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, daemon=True)
+        self._thread.start()
+
+    def _run(self):
+        while not self._stop.is_set():
+            try:
+                msg = self.bus.recv(timeout=0.05)
+            except self.can.CanOperationError:
+                self.link_errors += 1
+                continue
+            if msg is not None:
+                with self._lock:
+                    self.messages.append(msg)
+
+    def snapshot(self):
+        with self._lock:
+            return list(self.messages)
+
+    def stop(self, quiet_s=1.0):
+        """Waits until no frame arrived for quiet_s (the queue is drained), then stops."""
+        count, since = -1, time.monotonic()
+        while time.monotonic() - since < quiet_s:
+            time.sleep(0.1)
+            now = len(self.snapshot())
+            if now != count:
+                count, since = now, time.monotonic()
+        self._stop.set()
+        self._thread.join(timeout=5)
+        self.bus.shutdown()
+        return self.snapshot()
+
+
+def start(args, out, name):
+    """Starts `hhv ARGS` with stdout/stderr to out/name.{json,err}. Returns the Popen."""
+    return subprocess.Popen([str(HHV)] + [str(a) for a in args],
+                            stdout=open(out / f"{name}.json", "w"),
+                            stderr=open(out / f"{name}.err", "w"))
+
+
+def finish(proc, out, name, timeout=240):
+    """Waits for a process started by start(); kills it on timeout (a hang fails the test)."""
+    try:
+        rc = proc.wait(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        proc.send_signal(signal.SIGKILL)
+        proc.wait()
+        pytest.fail(f"hhv {name} hung for more than {timeout} s: {(out / f'{name}.err').read_text()}")
+    text = (out / f"{name}.json").read_text()
+    return rc, (json.loads(text) if text.strip().startswith("{") else None), \
+        (out / f"{name}.err").read_text()
+
+
+class PlantPeer:
+    """python-can in the plant's place: sends the four sensor frames and PLANT_SYNC of a step
+    (each E2E-protected with its own alive counter) and reads back ECU_COMMAND + ECU_STATUS."""
+
+    def __init__(self, db, channel, point):
+        import can
+        self.can = can
+        self.db = db
+        self.bus = can.Bus(interface="socketcan", channel=channel, receive_own_messages=False)
+        self.point = point  # {message name: {signal: physical value}}
+        self.counters = {name: 0 for name in SENSOR_MESSAGES + ("PLANT_SYNC",)}
+
+    def encode(self, name, values, counter, crc_ok=True, strict=True):
+        msg = self.db.get_message_by_name(name)
+        e2e_fields = {s.name: 0 for s in msg.signals if s.name.endswith(("Crc", "AliveCounter"))}
+        raw = bytearray(msg.encode(dict(e2e_fields, **values), strict=strict))
+        data = bytearray(e2e.protect(bytes(raw), data_id(self.db, name), counter))
+        if not crc_ok:
+            data[0] ^= 0x5A
+        return data
+
+    def send(self, name, values=None, counter_offset=0, crc_ok=True, dlc=8, strict=True,
+             arbitration_id=None):
+        """Sends one E2E frame. counter_offset -1 repeats the previous alive counter, +n skips n;
+        crc_ok=False spoils the CRC; dlc < 8 truncates; strict=False allows out-of-range values."""
+        values = dict(self.point.get(name, {}), **(values or {}))
+        counter = (self.counters[name] + counter_offset) & 0x0F
+        data = self.encode(name, values, counter, crc_ok, strict)
+        self.counters[name] = (counter + 1) & 0x0F
+        msg_id = arbitration_id if arbitration_id is not None else \
+            self.db.get_message_by_name(name).frame_id
+        self.bus.send(self.can.Message(arbitration_id=msg_id, is_extended_id=False,
+                                       data=bytes(data[:dlc]), dlc=dlc))
+
+    def step(self, k, faults=None, phase="RUNNING", wait_s=5.0):
+        """One lockstep step k. `faults`: {message: dict(skip=True | send() keyword arguments)}.
+        Returns (command, status) as decoded dicts, or None if no answer echoed k in wait_s."""
+        faults = faults or {}
+        for name in SENSOR_MESSAGES + ("PLANT_SYNC",):
+            f = dict(faults.get(name, {}))
+            if f.pop("skip", False):
+                continue
+            if name == "PLANT_SYNC":
+                f.setdefault("values", {})
+                f["values"] = dict(f["values"], SyncPhase=phase, SyncStep=k,
+                                   SyncSimTime=(k * 10) & 0xFFFF)
+            self.send(name, **f)
+        return self.answer(k, wait_s)
+
+    def answer(self, k, wait_s):
+        command = status = None
+        deadline = time.monotonic() + wait_s
+        while time.monotonic() < deadline and status is None:
+            msg = self.bus.recv(timeout=max(0.0, deadline - time.monotonic()))
+            if msg is None:
+                break
+            if msg.arbitration_id == 0x090:
+                d = self.db.decode_message(msg.arbitration_id, msg.data, decode_choices=False)
+                if d["CmdStepEcho"] == (k & 0xFFFF):
+                    command = d
+            elif msg.arbitration_id == 0x190 and command is not None:
+                status = self.db.decode_message(msg.arbitration_id, msg.data, decode_choices=False)
+        return None if status is None else (command, status)
+
+    def close(self):
+        self.bus.shutdown()
+
+
+def record(name, row):
+    """Writes one fault case's measured reaction to $HHV_HIL_RESULTS/NAME.json (docs table)."""
+    where = os.environ.get("HHV_HIL_RESULTS")
+    if where:
+        Path(where).mkdir(parents=True, exist_ok=True)
+        (Path(where) / f"{name}.json").write_text(json.dumps(row, indent=1, sort_keys=True) + "\n")
+    print(name, json.dumps(row, sort_keys=True))
+
+
+def flags_set(status):
+    return sorted(k for k, v in status.items() if k.startswith("Flt") and v)
+
+
+# Sensor values at which the controller commands α̂m = 1 (ACTIVE): the four frames before the
+# first ECE15 step whose ECU_COMMAND is 1 (step 14222 of a loopback run, decoded with cantools).
+# An input to the fault tests, which assert the ACTIVE state and command 1 before each fault.
+ACTIVE_POINT = {
+    "PLANT_WHEEL": {"RearWheelSpeed": 44.21, "VehicleSpeed": 13.48},
+    "PLANT_DEMAND": {"WheelTorqueDemand": 162.7, "VehicleAccelDemand": 0.521},
+    "PLANT_ENGINE": {"EngineGear": 4, "EngineSpeed": 2130.25, "EngineTorque": 114.5,
+                     "FuelRate": 2.483},
+    "PLANT_CVT": {"MotorSwashRatio": 0.2, "PumpSwashRatio": 0.3338, "CvtPressure": 206.9},
+}
+
+
+@pytest.fixture(scope="session")
+def active_point():
+    return ACTIVE_POINT
