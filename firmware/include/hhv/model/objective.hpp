@@ -119,6 +119,138 @@ Evaluation<Real> evaluate_at_wheel(const Calibration<Real>& cal, const BsfcPolyn
   return e;
 }
 
+/// The subexpressions of evaluate_at_wheel that do not depend on α̂m at one wheel operating
+/// point, each computed exactly as evaluate_at_wheel computes it (same operations, same order),
+/// so that score_at_wheel is bit-identical to it. Plain data; built by prepare_wheel_point.
+template <typename Real>
+struct WheelPoint {
+  Real psi;                      ///< ψ (Eq. 2.39)
+  Real omega_2_rad_s;            ///< ω2 = ξ2 ξd ωw (Eq. 2.61)
+  Real pump_speed_factor;        ///< ξd ψ ωw; ωh = α̂m · this / (ξr ξh) (Eq. 2.61)
+  Real hydraulic_ratio;          ///< ξr ξh
+  Real pump_input_numerator;     ///< 2 |Tw| ξr ξh (Eq. 2.61)
+  Real pump_input_denominator;   ///< Vp,max P ξd (Eq. 2.61)
+  Real pump_p_deg, motor_p_deg;  ///< P αmax of pump and motor (Eq. 2.60)
+  Real motor_mu_omega;           ///< µ ω2 (Eq. 2.60)
+  Real pump_k1_p, motor_k1_p;    ///< K1 P (Eq. 2.60)
+  Real pump_k2_sqrt_p, motor_k2_sqrt_p;  ///< K2 √P (Eq. 2.60)
+  Real pump_p_over_k3, motor_p_over_k3;  ///< P / K3, 0 when K3 = 0 (no term) (Eq. 2.60)
+  Real twice_wheel_power_W;      ///< 2 Πw = 2 ωw Tw (Eqs. 2.42–2.43)
+  Real engine_torque_factor;     ///< 2 Tw / (Ξt ξd); Te = this (1 + ψ ηtm α̂m) (Eq. 2.40)
+  bool idle;                     ///< ωw = 0: the unit efficiencies are taken as one
+};
+
+/// Prepares the α̂m-independent part of objFun at a wheel operating point (the arguments of
+/// evaluate_at_wheel). Returns the WheelPoint. Costs one sqrt and 4 divisions; O(1).
+template <typename Real>
+WheelPoint<Real> prepare_wheel_point(const Calibration<Real>& cal, Real wheel_speed,
+                                     Real wheel_torque, Real gearbox_ratio) {
+  WheelPoint<Real> p{};
+  const Real P = cal.working_pressure_Pa, mu = cal.fluid_viscosity_Pa_s;
+  const Real xi_d = cal.differential_ratio;
+  const Real sqrt_p = std::sqrt(P);
+  p.psi = cvt_torque_ratio(cal, wheel_torque);                                // Eq. 2.39
+  p.hydraulic_ratio = cal.ring_ratio * cal.hydraulic_path_ratio;
+  p.omega_2_rad_s = cal.cvt_to_spur_ratio * xi_d * wheel_speed;              // Eq. 2.61
+  p.pump_speed_factor = xi_d * p.psi * wheel_speed;                           // Eq. 2.61
+  p.pump_input_numerator = Real(2) * std::fabs(wheel_torque) * p.hydraulic_ratio;  // Eq. 2.61
+  p.pump_input_denominator = cal.pump_max_displacement_m3_rad * P * xi_d;     // Eq. 2.61
+  p.pump_p_deg = P * cal.pump_max_swashplate_deg;
+  p.motor_p_deg = P * cal.motor_max_swashplate_deg;
+  p.motor_mu_omega = mu * p.omega_2_rad_s;
+  p.pump_k1_p = cal.pump_volumetric.kappa1_deg * P;
+  p.motor_k1_p = cal.motor_volumetric.kappa1_deg * P;
+  p.pump_k2_sqrt_p = cal.pump_volumetric.kappa2_deg_per_sqrt_pa_s * sqrt_p;
+  p.motor_k2_sqrt_p = cal.motor_volumetric.kappa2_deg_per_sqrt_pa_s * sqrt_p;
+  p.pump_p_over_k3 =
+      cal.pump_volumetric.kappa3_pa != Real(0) ? P / cal.pump_volumetric.kappa3_pa : Real(0);
+  p.motor_p_over_k3 =
+      cal.motor_volumetric.kappa3_pa != Real(0) ? P / cal.motor_volumetric.kappa3_pa : Real(0);
+  p.twice_wheel_power_W = Real(2) * (wheel_speed * wheel_torque);            // Eqs. 2.42–2.43
+  p.engine_torque_factor = Real(2) * wheel_torque / (gearbox_ratio * xi_d);   // Eq. 2.40
+  p.idle = wheel_speed == Real(0);
+  return p;
+}
+
+/// What a search over α̂m needs of objFun: Η and whether g1–g3 ≤ 0.
+template <typename Real>
+struct Score {
+  Real overall_efficiency;  ///< Η (Eq. 2.54), bit-identical to Evaluation::overall_efficiency
+  bool engine_feasible;     ///< g1, g2, g3 ≤ 0 (Eqs. 3.7–3.8), as Evaluation::engine_feasible()
+};
+
+namespace detail {
+
+/// torque_efficiency (Eq. 2.60) from P αmax and µω precomputed; same operations, value only.
+/// Costs one exp and one sqrt.
+template <typename Real>
+Real torque_efficiency_value(const TorqueEfficiencyCoefficients<Real>& k, Real p_deg,
+                             Real mu_speed, Real ratio, Real floor) {
+  const Real denom = p_deg * ratio;
+  const Real x = mu_speed / denom;
+  const Real base = Real(1) - k.a * std::exp(-k.b_deg * x) - k.d_pa_deg / denom;  // Eq. 2.60
+  if (x < Real(0)) return base < floor ? floor : base;
+  Real eta = base - k.c_sqrt_deg * std::sqrt(x);  // Eq. 2.60
+  if (eta < floor) eta = floor;                   // Section 2.5: 65 % minimum
+  return eta;
+}
+
+/// volumetric_efficiency (Eq. 2.60) from K1 P, K2 √P and P/K3 precomputed; same operations.
+/// Costs two divisions.
+template <typename Real>
+Real volumetric_efficiency_value(Real k1_p, Real k2_sqrt_p, Real p_over_k3, Real viscosity,
+                                 Real max_swashplate_deg, Real ratio, Real speed, Real floor) {
+  const Real sweep = max_swashplate_deg * ratio * speed;
+  Real eta = Real(1) - k1_p / (viscosity * sweep) - k2_sqrt_p / sweep;  // Eq. 2.60
+  if (p_over_k3 != Real(0)) eta -= p_over_k3;                           // pump: −P/K3
+  if (eta < floor) eta = floor;                                          // Section 2.5
+  return eta;
+}
+
+}  // namespace detail
+
+/// Η and g1–g3 feasibility at α̂m from a prepared operating point: the operations of
+/// evaluate_at_wheel for these outputs only, bit-identical to it (tests/unit/
+/// test_objective_score.cpp). Costs 2 exp, 2 sqrt, ~11 divisions; O(1).
+template <typename Real>
+Score<Real> score_at_wheel(const Calibration<Real>& cal, const BsfcPolynomial<Real>& bsfc,
+                           const WheelPoint<Real>& p, Real alpha_m) {
+  const Real floor = cal.unit_efficiency_floor, mu = cal.fluid_viscosity_Pa_s;
+  Real tp = Real(1), tm = Real(1), vp = Real(1), vm = Real(1);
+  if (!(p.idle || alpha_m == Real(0))) {
+    const Real omega_h = alpha_m * p.pump_speed_factor / p.hydraulic_ratio;      // Eq. 2.61
+    const Real alpha_p = (p.psi * alpha_m + Real(1)) * p.pump_input_numerator /
+                         p.pump_input_denominator;                               // Eq. 2.61
+    tp = detail::torque_efficiency_value(cal.pump_torque, p.pump_p_deg, mu * omega_h, alpha_p,
+                                         floor);
+    tm = detail::torque_efficiency_value(cal.motor_torque, p.motor_p_deg, p.motor_mu_omega,
+                                         alpha_m, floor);
+    vp = detail::volumetric_efficiency_value(p.pump_k1_p, p.pump_k2_sqrt_p, p.pump_p_over_k3, mu,
+                                             cal.pump_max_swashplate_deg, alpha_p, omega_h,
+                                             floor);
+    vm = detail::volumetric_efficiency_value(p.motor_k1_p, p.motor_k2_sqrt_p, p.motor_p_over_k3,
+                                             mu, cal.motor_max_swashplate_deg, alpha_m,
+                                             p.omega_2_rad_s, floor);
+  }
+  const Real eff = drivetrain_efficiency(vp * vm, tp * tm, p.psi, alpha_m);  // Eq. 2.59
+  Real power = p.twice_wheel_power_W / eff;                                  // Eq. 2.42
+  if (power < Real(0)) power = Real(0);
+  Real torque = p.engine_torque_factor * (Real(1) + p.psi * tm * alpha_m);   // Eq. 2.40
+  if (torque < Real(0)) torque = Real(0);
+  Real speed = cal.engine_min_speed_rad_s;
+  if (torque != Real(0)) {
+    speed = power / torque;
+    if (speed < cal.engine_min_speed_rad_s) speed = cal.engine_min_speed_rad_s;
+  }
+  const Real eta_e = engine_efficiency(cal, bsfc_g_per_kWh(bsfc, speed, torque));  // Eq. 2.57
+  Score<Real> s{};
+  s.overall_efficiency = eta_e * eff;                                              // Eq. 2.54
+  s.engine_feasible = torque - wot_torque_Nm(cal, speed) <= Real(0) &&            // Eq. 3.7
+                      cal.engine_min_speed_rad_s - speed <= Real(0) &&            // Eq. 3.8
+                      speed - cal.engine_max_speed_rad_s <= Real(0);              // Eq. 3.8
+  return s;
+}
+
 /// objFun(v_x, v̇_x, α̂m): the same from vehicle speed and acceleration, with the wheel torque
 /// of Eq. 2.7 and the gear of Table 3-7.
 template <typename Real>

@@ -17,7 +17,7 @@ struct Choice {
   int evaluations;                ///< objective evaluations spent (including α̂m = 0)
 };
 
-/// Settings of the bounded search; defaults give ≈ 26 evaluations per operating point.
+/// Settings of the bounded search; defaults give 27 objective evaluations per operating point.
 struct OptimiserSettings {
   int coarse_points = 8;         ///< grid α̂m = i/N, i = 1..N (α̂m = 0 is always evaluated)
   int golden_iterations = 16;    ///< golden-section steps around the best grid point
@@ -28,7 +28,12 @@ struct OptimiserSettings {
 /// infeasible points as −∞ so that an optimum on a constraint boundary is approached from the
 /// feasible side. α̂m = 0 (the conventional vehicle) is kept unless a feasible point is better;
 /// when α̂m = 0 itself violates g1–g3, the best feasible α̂m > 0 wins; with none, α̂m = 0.
-/// Deterministic; costs 1 + coarse_points + golden_iterations + 2 evaluations.
+/// The search scores points with score_at_wheel (the α̂m-independent part prepared once,
+/// bit-identical to evaluate_at_wheel's Η and g1–g3) and keeps only the best α̂m; a chosen
+/// α̂m > 0 is then evaluated again in full with evaluate_at_wheel for the Evaluation the caller
+/// gets. Deterministic; costs 1 + coarse_points + golden_iterations + 2 objective evaluations
+/// (27 by default; `Choice::evaluations` counts the points searched), plus that re-evaluation
+/// of the chosen point (not counted: no new point; its instructions are in docs/PERFORMANCE.md).
 template <typename Real>
 Choice<Real> optimise_at_wheel(const Calibration<Real>& cal, const BsfcPolynomial<Real>& bsfc,
                                Real wheel_speed, Real wheel_torque, Real gearbox_ratio,
@@ -38,36 +43,36 @@ Choice<Real> optimise_at_wheel(const Calibration<Real>& cal, const BsfcPolynomia
   out.at_choice = out.conventional;
   out.motor_displacement_ratio = Real(0);
   out.evaluations = 1;
+  const WheelPoint<Real> point = prepare_wheel_point(cal, wheel_speed, wheel_torque, gearbox_ratio);
   const Real minus_inf = -std::numeric_limits<Real>::infinity();
-  auto score = [&](Real alpha, Evaluation<Real>& e) {
-    e = evaluate_at_wheel(cal, bsfc, wheel_speed, wheel_torque, gearbox_ratio, alpha);
+  auto score = [&](Real alpha) {
+    const Score<Real> s = score_at_wheel(cal, bsfc, point, alpha);
     ++out.evaluations;
-    const Real eta = e.overall_efficiency;
-    if (!e.engine_feasible() || !(eta == eta)) return minus_inf;  // NaN or infeasible
+    const Real eta = s.overall_efficiency;
+    if (!s.engine_feasible || !(eta == eta)) return minus_inf;  // NaN or infeasible
     return eta;
   };
   // The candidate to beat: α̂m = 0 when it is feasible, else nothing yet.
   Real chosen_score = out.conventional.engine_feasible() ? out.conventional.overall_efficiency
                                                          : minus_inf;
-  auto consider = [&](Real alpha, const Evaluation<Real>& e, Real s) {
+  Real chosen_alpha = Real(0);
+  auto consider = [&](Real alpha, Real s) {
     if (s > chosen_score) {
       chosen_score = s;
-      out.motor_displacement_ratio = alpha;
-      out.at_choice = e;
+      chosen_alpha = alpha;
     }
   };
   const int n = settings.coarse_points < 1 ? 1 : settings.coarse_points;
   Real best_score = minus_inf;
   int best_i = 0;
-  Evaluation<Real> e{};
   for (int i = 1; i <= n; ++i) {
     const Real alpha = Real(i) / Real(n);
-    const Real s = score(alpha, e);
+    const Real s = score(alpha);
     if (s > best_score) {
       best_score = s;
       best_i = i;
     }
-    consider(alpha, e, s);
+    consider(alpha, s);
   }
   if (best_i == 0) return out;  // no feasible point with the CVT engaged
   // Golden-section search on [α(i−1), α(i+1)] ∩ (0, 1].
@@ -75,21 +80,28 @@ Choice<Real> optimise_at_wheel(const Calibration<Real>& cal, const BsfcPolynomia
   Real hi = best_i == n ? Real(1) : Real(best_i + 1) / Real(n);
   const Real inv_phi = Real(0.6180339887498949);
   Real x1 = hi - inv_phi * (hi - lo), x2 = lo + inv_phi * (hi - lo);
-  Evaluation<Real> e1{}, e2{};
-  Real s1 = score(x1, e1), s2 = score(x2, e2);
-  consider(x1, e1, s1);
-  consider(x2, e2, s2);
+  Real s1 = score(x1), s2 = score(x2);
+  consider(x1, s1);
+  consider(x2, s2);
   for (int k = 0; k < settings.golden_iterations; ++k) {
     if (s1 >= s2) {  // the maximum is in [lo, x2]
-      hi = x2; x2 = x1; s2 = s1; e2 = e1;
+      hi = x2; x2 = x1; s2 = s1;
       x1 = hi - inv_phi * (hi - lo);
-      s1 = score(x1, e1);
-      consider(x1, e1, s1);
+      s1 = score(x1);
+      consider(x1, s1);
     } else {  // the maximum is in [x1, hi]
-      lo = x1; x1 = x2; s1 = s2; e1 = e2;
+      lo = x1; x1 = x2; s1 = s2;
       x2 = lo + inv_phi * (hi - lo);
-      s2 = score(x2, e2);
-      consider(x2, e2, s2);
+      s2 = score(x2);
+      consider(x2, s2);
+    }
+  }
+  if (chosen_alpha > Real(0)) {
+    const Evaluation<Real> e =
+        evaluate_at_wheel(cal, bsfc, wheel_speed, wheel_torque, gearbox_ratio, chosen_alpha);
+    if (e.engine_feasible()) {
+      out.motor_displacement_ratio = chosen_alpha;
+      out.at_choice = e;
     }
   }
   return out;
