@@ -10,3 +10,9 @@ cmake --build --preset cortex-m4f
 cmake --preset default >/dev/null
 cmake --build --preset default
 ctest --preset default "$@"
+# Hardening (issue 8): the unit and loopback suite again under AddressSanitizer + UBSan, then
+# each libFuzzer target for a short fixed time (tests/fuzz/run.sh; HHV_FUZZ_SECONDS, default 20).
+cmake --preset asan >/dev/null
+cmake --build --preset asan
+ctest --preset asan "$@"
+tests/fuzz/run.sh
