@@ -129,6 +129,12 @@ void Plant::emit_frames(std::vector<hhv::can::Frame>& out) {
   s.motor_swash_ratio = actuator_.position();
   s.pump_swash_ratio = last_cvt_.pump_ratio;
   s.cvt_pressure_Pa = last_cvt_.pressure_Pa;
+  if (cal_.accumulator.enabled) {
+    s.accumulator = true;
+    s.accumulator_pressure_Pa = accumulator_.pressure_Pa();
+    s.accumulator_soc = accumulator_.soc();
+    s.brake_torque_demand_Nm = std::max(0.0, -last_driver_.torque_request_Nm);
+  }
   const auto phase = step_index_ + 1 >= total_steps_ ? hhv::can::SyncPhase::end_of_cycle
                                                      : hhv::can::SyncPhase::running;
   const auto sim_ms = static_cast<std::uint16_t>((now_us() / 1000U) & 0xFFFFU);

@@ -72,6 +72,17 @@ void SensorBus::emit(const SensorReadings& s, std::uint32_t step, hhv::can::Sync
   cvt_counter_ = hhv::can::e2e::next_counter(cvt_counter_);
   push(cvt, out);
 
+  if (s.accumulator) {
+    hhv::can::PlantAccum<double> accum;
+    accum.accum_pressure_bar = saturate(s.accumulator_pressure_Pa * 1e-5, sig::kPlantAccumAccumPressure);
+    accum.accum_soc = saturate(s.accumulator_soc, sig::kPlantAccumAccumSoc);
+    accum.brake_torque_demand_nm =
+        saturate(s.brake_torque_demand_Nm, sig::kPlantAccumBrakeTorqueDemand);
+    accum.alive_counter = accum_counter_;
+    accum_counter_ = hhv::can::e2e::next_counter(accum_counter_);
+    push(accum, out);
+  }
+
   hhv::can::PlantSync<double> sync;
   sync.sync_phase = phase;
   sync.sync_step = step;

@@ -22,6 +22,11 @@ struct SensorReadings {
   double motor_swash_ratio = 0.0;        ///< actual α̂m
   double pump_swash_ratio = 0.0;         ///< α̂p
   double cvt_pressure_Pa = 0.0;
+  /// The accumulator mode only: PLANT_ACCUM is sent (before PLANT_SYNC) when this is true.
+  bool accumulator = false;
+  double accumulator_pressure_Pa = 0.0;
+  double accumulator_soc = 0.0;          ///< 0..1
+  double brake_torque_demand_Nm = 0.0;   ///< per wheel, ≥ 0
 };
 
 /// Grow-only counters of the sensor side.
@@ -36,7 +41,8 @@ struct SensorCounters {
 class SensorBus {
  public:
   /// Appends this step's frames to `out` (it is not cleared): PLANT_WHEEL, PLANT_DEMAND,
-  /// PLANT_ENGINE, PLANT_CVT, then PLANT_SYNC(step, phase, sim time mod 65536 ms). Every value
+  /// PLANT_ENGINE, PLANT_CVT, PLANT_ACCUM (only when s.accumulator), then PLANT_SYNC(step,
+  /// phase, sim time mod 65536 ms). Every value
   /// is saturated to its DBC range first (counted). Cost: 5 encodes (~50 flops, 45 CRC look-ups);
   /// may grow `out` (reserve 5 to avoid allocation).
   void emit(const SensorReadings& s, std::uint32_t step, hhv::can::SyncPhase phase,
@@ -51,7 +57,7 @@ class SensorBus {
   void push(const Message& msg, std::vector<hhv::can::Frame>& out);
 
   std::uint8_t wheel_counter_ = 0, demand_counter_ = 0, engine_counter_ = 0, cvt_counter_ = 0,
-               sync_counter_ = 0;
+               sync_counter_ = 0, accum_counter_ = 0;
   SensorCounters counters_{};
 };
 

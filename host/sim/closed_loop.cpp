@@ -110,8 +110,10 @@ LoopResult run_loop(const Cycle& cycle, const LoopOptions& options, LoopSetup se
 
   std::unique_ptr<EcuNode> ecu;
   if (setup.ecu_bus != nullptr && options.controller != ControllerMode::off) {
-    ecu = std::make_unique<EcuNode>(ecu_calibration(algorithm_of(options.controller), period_s),
-                                    *setup.ecu_bus);
+    ecu = std::make_unique<EcuNode>(
+        with_accumulator(ecu_calibration(algorithm_of(options.controller), period_s),
+                         options.plant.accumulator),
+        *setup.ecu_bus);
   }
   // The plant waits for the controller only on a real bus with a controller somewhere.
   const bool plant_waits = !setup.synchronous && calibration.expect_controller;
@@ -238,7 +240,9 @@ LoopResult run_loop(const Cycle& cycle, const LoopOptions& options, LoopSetup se
   }
   if (options.run_baseline) {
     const auto baseline_start = Clock::now();
-    result.baseline = run_baseline(cycle, options.plant);
+    plant::PlantCalibration conventional = options.plant;
+    conventional.accumulator.enabled = false;  // the baseline is the conventional vehicle
+    result.baseline = run_baseline(cycle, conventional);
     result.baseline_wall_s = seconds_since(baseline_start);
   }
   return result;
@@ -257,6 +261,20 @@ const char* to_string(ControllerMode mode) {
     case ControllerMode::off: return "off";
   }
   return "?";
+}
+
+control::ControllerCalibration<double> with_accumulator(control::ControllerCalibration<double> cal,
+                                                        const plant::AccumulatorParams& plant) {
+  if (!plant.enabled) return cal;
+  control::AccumulatorCalibration<double>& a = cal.accumulator;
+  a.enabled = true;
+  a.min_pressure_Pa = plant.min_pressure_Pa;  // the plant's sizing: one source of truth
+  a.max_pressure_Pa = plant.max_pressure_Pa;
+  a.motor_volumetric_efficiency = plant.motor_volumetric_efficiency;
+  a.motor_torque_efficiency = plant.motor_torque_efficiency;
+  a.motor_max_speed_rad_s = plant::CvtLimitParams{}.motor_max_speed_rad_s;
+  a.idle_fuel_rate_g_s = plant::EngineParams{}.idle_fuel_rate_g_s;
+  return cal;
 }
 
 plant::PlantSummary run_baseline(const Cycle& cycle, plant::PlantCalibration calibration) {
@@ -316,7 +334,11 @@ EcuNodeResult run_ecu_node(const EcuNodeOptions& options, can::Bus& raw_bus) {
     traced = std::make_unique<can::TracingBus>(raw_bus, *log, &realtime_us);
     bus = traced.get();
   }
-  EcuNode ecu(ecu_calibration(options.algorithm, options.control_period_s), *bus);
+  plant::AccumulatorParams accumulator{};
+  accumulator.enabled = options.accumulator;
+  EcuNode ecu(with_accumulator(ecu_calibration(options.algorithm, options.control_period_s),
+                               accumulator),
+              *bus);
   const std::uint64_t period_us = period_us_of(options.control_period_s);
   const auto idle_us = static_cast<std::uint64_t>(std::llround(options.idle_timeout_s * 1e6));
   StopSignal stop_guard;

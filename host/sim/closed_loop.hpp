@@ -100,6 +100,11 @@ LoopResult run_plant_node(const Cycle& cycle, const LoopOptions& options, can::B
 /// The same plant and cycle with no controller and no bus: the conventional vehicle.
 plant::PlantSummary run_baseline(const Cycle& cycle, plant::PlantCalibration calibration);
 
+/// `cal` with the accumulator mode switched on when `plant.enabled`, its limits and motor
+/// efficiencies copied from the plant's sizing (docs/accumulator.md); unchanged otherwise.
+control::ControllerCalibration<double> with_accumulator(control::ControllerCalibration<double> cal,
+                                                        const plant::AccumulatorParams& plant);
+
 /// Options of the controller alone (`hhv ecu`).
 struct EcuNodeOptions {
   RunMode mode = RunMode::lockstep;
@@ -110,6 +115,8 @@ struct EcuNodeOptions {
   /// Test hook: stop answering (go silent, keep draining) after this much simulation time.
   double silent_after_s = std::numeric_limits<double>::infinity();
   std::string trace_path;
+  /// The accumulator mode (`hhv ecu --accumulator`): PLANT_ACCUM supervised, signed α̂m.
+  bool accumulator = false;
 };
 
 /// What `hhv ecu` reports.

@@ -120,6 +120,27 @@ nlohmann::json to_json(const LoopResult& r) {
                 {"degraded_entries", e.degraded_entries},
                 {"transmit_failures", e.transmit_failures}};
   }
+  if (s.accumulator) {
+    // Only in the accumulator mode: default results keep their keys.
+    j["accumulator"] = {
+        {"soc_start", s.soc_start},
+        {"soc_end", s.soc_end},
+        {"pressure_min_bar", s.accumulator_pressure_min_Pa * 1e-5},
+        {"pressure_max_bar", s.accumulator_pressure_max_Pa * 1e-5},
+        {"stored_start_J", s.energy.accumulator_start_J},
+        {"stored_end_J", s.energy.accumulator_end_J},
+        {"regen_J", s.energy.regen_J},
+        {"hydraulic_loss_J", s.energy.hydraulic_loss_J},
+        {"full_s", s.accumulator_full_s},
+        {"empty_s", s.accumulator_empty_s},
+        {"corrected_fuel_g", s.corrected_fuel_g},
+        {"corrected_fuel_economy_mpg", s.corrected_fuel_economy_mpg},
+        {"corrected_improvement_pct",
+         (r.baseline && r.baseline->fuel_economy_mpg > 0.0)
+             ? nlohmann::json((s.corrected_fuel_economy_mpg / r.baseline->fuel_economy_mpg - 1.0) *
+                              100.0)
+             : nlohmann::json(nullptr)}};
+  }
   if (r.jitter) j["jitter"] = to_json(*r.jitter);
   j["ecu_lost_episodes"] = r.ecu_lost_episodes;
   j["interrupted"] = r.interrupted;

@@ -140,7 +140,7 @@ def test_dbc_loads_strictly_in_cantools_without_warnings(caplog):
         db = cantools.database.load_file(str(DBC), strict=True)
     assert [str(w.message) for w in python_warnings] == []
     assert [r.getMessage() for r in caplog.records if r.levelno >= logging.WARNING] == []
-    assert len(db.messages) == 7
+    assert len(db.messages) == 8
 
 
 def test_dbc_loads_in_canmatrix_without_warnings(caplog):
@@ -155,7 +155,7 @@ def test_dbc_loads_in_canmatrix_without_warnings(caplog):
     assert [str(w.message) for w in python_warnings] == []
     assert matrix.load_errors == []
     assert sorted(f.arbitration_id.id for f in matrix.frames) == [
-        0x080, 0x090, 0x100, 0x110, 0x120, 0x130, 0x190]
+        0x080, 0x090, 0x100, 0x110, 0x120, 0x130, 0x140, 0x190]
     assert int(matrix.attributes["Baudrate"]) == 500000
 
 
@@ -164,6 +164,7 @@ REQUIRED_MESSAGES = {
     "PLANT_SYNC": (0x080, "PLANT"), "ECU_COMMAND": (0x090, "ECU"), "PLANT_WHEEL": (0x100, "PLANT"),
     "PLANT_DEMAND": (0x110, "PLANT"), "PLANT_ENGINE": (0x120, "PLANT"),
     "PLANT_CVT": (0x130, "PLANT"), "ECU_STATUS": (0x190, "ECU"),
+    "PLANT_ACCUM": (0x140, "PLANT"),  # the accumulator mode only (docs/accumulator.md)
 }
 # signal: (message, must cover [lo, hi], coarsest allowed resolution or None, must be signed)
 REQUIRED_SIGNALS = {
@@ -182,6 +183,9 @@ REQUIRED_SIGNALS = {
     "CvtPressure": ("PLANT_CVT", 0, 500, 0.1, None),
     "PredEffOverall": ("ECU_STATUS", 0, 100, None, None),
     "PredEffConventional": ("ECU_STATUS", 0, 100, None, None),
+    "AccumPressure": ("PLANT_ACCUM", 0, 350, 0.1, None),
+    "AccumSoc": ("PLANT_ACCUM", 0, 1, 1e-3, None),
+    "BrakeTorqueDemand": ("PLANT_ACCUM", 0, 1600, 0.1, None),
 }
 
 
@@ -210,8 +214,9 @@ def test_dbc_has_the_agreed_messages_and_layout(db):
             span = (-(1 << (s.length - 1)), (1 << (s.length - 1)) - 1) if s.is_signed \
                 else (0, (1 << s.length) - 1)
             assert span[0] <= lo <= hi <= span[1], f"{s.name}: [min|max] does not fit its bits"
-    assert len(ids) == 7, "E2EDataId values must be unique"
-    assert not any(0x140 <= m.frame_id < 0x180 for m in db.messages), "0x140.. is reserved"
+    assert len(ids) == 8, "E2EDataId values must be unique"
+    assert data_id(db.get_message_by_name("PLANT_ACCUM")) == 0x1106
+    assert not any(0x141 <= m.frame_id < 0x180 for m in db.messages), "0x141.. is reserved"
 
 
 @pytest.mark.parametrize("name", sorted(REQUIRED_SIGNALS))
@@ -245,7 +250,7 @@ def test_bus_load_is_below_30_percent():
     assert busload.frame_bits_worst_case(8) == 135  # 47 + 64 + floor(97 / 4)
     assert busload.frame_bits_worst_case(0) == 55   # 47 + 0 + floor(33 / 4)
     assert load.bitrate_bit_s == 500000
-    assert len(load.messages) == 7
+    assert len(load.messages) == 8
     expected = sum(busload.frame_bits_worst_case(m.payload_bytes) * 1000 / m.period_ms
                    for m in load.messages) / 500000 * 100
     assert math.isclose(load.load_pct, expected)
@@ -381,7 +386,7 @@ def test_cpp_rejects_what_cantools_would_refuse(db, probe):
     replies = probe([{"op": "decode", "id": 0x100, "data": bytes(good).hex()},
                      {"op": "decode", "id": 0x100, "data": bytes(bad_crc).hex()},
                      {"op": "decode", "id": 0x100, "data": bytes(good[:7]).hex()},
-                     {"op": "decode", "id": 0x140, "data": bytes(good).hex()}])
+                     {"op": "decode", "id": 0x141, "data": bytes(good).hex()}])
     assert [r["status"] for r in replies] == ["ok", "crc_mismatch", "wrong_dlc", "unknown_id"]
 
 

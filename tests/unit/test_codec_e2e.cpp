@@ -393,7 +393,9 @@ TEST(Codec, LooksMessagesUpByIdAndName) {
   const auto* wheel = hhv::can::message_by_id(0x100);
   ASSERT_NE(wheel, nullptr);
   EXPECT_STREQ(wheel->name, "PLANT_WHEEL");
-  EXPECT_EQ(hhv::can::message_by_id(0x140), nullptr) << "0x140 is reserved, not defined";
+  EXPECT_EQ(hhv::can::message_by_id(0x141), nullptr) << "0x141 is reserved, not defined";
+  ASSERT_NE(hhv::can::message_by_id(0x140), nullptr);
+  EXPECT_STREQ(hhv::can::message_by_id(0x140)->name, "PLANT_ACCUM");
   ASSERT_NE(hhv::can::message_by_name("ECU_STATUS"), nullptr);
   EXPECT_EQ(hhv::can::message_by_name("ECU_STATUS")->id, 0x190U);
   EXPECT_EQ(hhv::can::message_by_name("ECU_STAT"), nullptr);

@@ -20,6 +20,7 @@ struct EcuOptions {
   std::string mode = "lockstep";
   std::string trace;
   bool json = false;
+  bool accumulator = false;
   double idle_timeout_s = 10.0;
   double silent_after_s = -1.0;
 };
@@ -44,6 +45,8 @@ Command add_ecu_command(CLI::App& app) {
       ->capture_default_str();
   sub->add_option("--trace", opt->trace, "Write every frame sent and received to a candump log");
   sub->add_flag("--json", opt->json, "Print the result as one JSON object");
+  sub->add_flag("--accumulator", opt->accumulator,
+                "Hydraulic accumulator and regenerative braking (docs/accumulator.md); off by default");
   // Test hook: stop answering from this simulation time on (a controller that goes silent).
   sub->add_option("--silent-after-s", opt->silent_after_s)->group("");
   return {sub, [opt]() {
@@ -59,6 +62,7 @@ Command add_ecu_command(CLI::App& app) {
                                                             : control::Algorithm::optimal;
             options.idle_timeout_s = opt->idle_timeout_s;
             options.trace_path = opt->trace;
+            options.accumulator = opt->accumulator;
             if (opt->silent_after_s >= 0.0) options.silent_after_s = opt->silent_after_s;
             return report_failures([&]() {
               can::SocketCanBus bus(opt->bus);

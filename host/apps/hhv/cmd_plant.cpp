@@ -22,6 +22,7 @@ struct PlantOptions {
   std::string trace;
   std::string csv;
   bool json = false;
+  bool accumulator = false;
   bool no_baseline = false;
   bool no_progress = false;
   double ecu_timeout_ms = 100.0;
@@ -55,6 +56,8 @@ Command add_plant_command(CLI::App& app) {
   sub->add_flag("--json", opt->json, "Print the result as one JSON object");
   sub->add_flag("--no-baseline", opt->no_baseline, "Skip the controller-off baseline run");
   sub->add_flag("--no-progress", opt->no_progress, "No progress line on the terminal");
+  sub->add_flag("--accumulator", opt->accumulator,
+                "Hydraulic accumulator and regenerative braking (docs/accumulator.md); off by default");
   return {sub, [opt]() {
             if (opt->bus == "loopback") {
               std::fprintf(stderr,
@@ -71,6 +74,7 @@ Command add_plant_command(CLI::App& app) {
             options.csv_path = opt->csv;
             options.run_baseline = !opt->no_baseline;
             options.progress = !opt->no_progress;
+            options.plant.accumulator.enabled = opt->accumulator;
             options.ecu_timeout =
                 std::chrono::microseconds(static_cast<std::int64_t>(opt->ecu_timeout_ms * 1000.0));
             options.wait_ecu =

@@ -22,6 +22,7 @@ struct RunOptions {
   std::string trace;
   std::string csv;
   bool json = false;
+  bool accumulator = false;
   bool no_baseline = false;
   bool no_progress = false;
   double ecu_timeout_ms = 100.0;
@@ -55,6 +56,8 @@ Command add_run_command(CLI::App& app) {
   sub->add_flag("--no-baseline", opt->no_baseline,
                 "Skip the controller-off run that gives the baseline figures");
   sub->add_flag("--no-progress", opt->no_progress, "No progress line on the terminal");
+  sub->add_flag("--accumulator", opt->accumulator,
+                "Hydraulic accumulator and regenerative braking (docs/accumulator.md); off by default");
   sub->add_option("--ecu-timeout-ms", opt->ecu_timeout_ms,
                   "On a SocketCAN bus in lockstep: how long a step waits for the command")
       ->check(finite_between(0.0, 3.6e6))  // at most an hour
@@ -71,6 +74,7 @@ Command add_run_command(CLI::App& app) {
             options.csv_path = opt->csv;
             options.run_baseline = !opt->no_baseline;
             options.progress = !opt->no_progress;
+            options.plant.accumulator.enabled = opt->accumulator;
             options.ecu_timeout =
                 std::chrono::microseconds(static_cast<std::int64_t>(opt->ecu_timeout_ms * 1000.0));
             if (opt->ecu_silent_after_s >= 0.0) options.ecu_silent_after_s = opt->ecu_silent_after_s;

@@ -26,7 +26,7 @@ namespace hhv::can {
 /// Bit rate of the HIL bus (DBC BA_ "Baudrate").
 inline constexpr std::uint32_t kBusBitrate_bit_s = 500000;
 /// Number of messages in the DBC.
-inline constexpr std::size_t kMessageCount = 7;
+inline constexpr std::size_t kMessageCount = 8;
 
 /// The nodes of the bus (DBC BU_).
 enum class Node : std::uint8_t {
@@ -42,6 +42,7 @@ inline constexpr std::uint32_t kPlantWheel = 0x100;  ///< PLANT_WHEEL
 inline constexpr std::uint32_t kPlantDemand = 0x110;  ///< PLANT_DEMAND
 inline constexpr std::uint32_t kPlantEngine = 0x120;  ///< PLANT_ENGINE
 inline constexpr std::uint32_t kPlantCvt = 0x130;  ///< PLANT_CVT
+inline constexpr std::uint32_t kPlantAccum = 0x140;  ///< PLANT_ACCUM
 inline constexpr std::uint32_t kEcuStatus = 0x190;  ///< ECU_STATUS
 }  // namespace ids
 
@@ -53,6 +54,7 @@ inline constexpr std::uint16_t kPlantWheel = 0x1102;  ///< PLANT_WHEEL
 inline constexpr std::uint16_t kPlantDemand = 0x1103;  ///< PLANT_DEMAND
 inline constexpr std::uint16_t kPlantEngine = 0x1104;  ///< PLANT_ENGINE
 inline constexpr std::uint16_t kPlantCvt = 0x1105;  ///< PLANT_CVT
+inline constexpr std::uint16_t kPlantAccum = 0x1106;  ///< PLANT_ACCUM
 inline constexpr std::uint16_t kEcuStatus = 0x1202;  ///< ECU_STATUS
 }  // namespace data_ids
 
@@ -88,6 +90,7 @@ inline constexpr MessageInfo kMessages[kMessageCount] = {
     {ids::kPlantDemand, "PLANT_DEMAND", 8, 10, data_ids::kPlantDemand, Node::plant, 4},
     {ids::kPlantEngine, "PLANT_ENGINE", 8, 10, data_ids::kPlantEngine, Node::plant, 6},
     {ids::kPlantCvt, "PLANT_CVT", 8, 10, data_ids::kPlantCvt, Node::plant, 5},
+    {ids::kPlantAccum, "PLANT_ACCUM", 8, 10, data_ids::kPlantAccum, Node::plant, 5},
     {ids::kEcuStatus, "ECU_STATUS", 8, 10, data_ids::kEcuStatus, Node::ecu, 31},
 };
 
@@ -292,6 +295,16 @@ inline constexpr SignalInfo kPlantCvtPumpSwashRatio = {
     "PumpSwashRatio", "-", 0.0001, 0.0, -1.0, 1.0, 32, 16, true};
 inline constexpr SignalInfo kPlantCvtCvtPressure = {
     "CvtPressure", "bar", 0.1, 0.0, 0.0, 500.0, 48, 16, false};
+inline constexpr SignalInfo kPlantAccumAccumCrc = {
+    "AccumCrc", "-", 1.0, 0.0, 0.0, 255.0, 0, 8, false};
+inline constexpr SignalInfo kPlantAccumAccumAliveCounter = {
+    "AccumAliveCounter", "-", 1.0, 0.0, 0.0, 15.0, 8, 4, false};
+inline constexpr SignalInfo kPlantAccumAccumPressure = {
+    "AccumPressure", "bar", 0.1, 0.0, 0.0, 500.0, 16, 16, false};
+inline constexpr SignalInfo kPlantAccumAccumSoc = {
+    "AccumSoc", "-", 0.0001, 0.0, 0.0, 1.0, 32, 16, false};
+inline constexpr SignalInfo kPlantAccumBrakeTorqueDemand = {
+    "BrakeTorqueDemand", "Nm", 0.1, 0.0, 0.0, 4000.0, 48, 16, false};
 inline constexpr SignalInfo kEcuStatusStatCrc = {
     "StatCrc", "-", 1.0, 0.0, 0.0, 255.0, 0, 8, false};
 inline constexpr SignalInfo kEcuStatusStatAliveCounter = {
@@ -1162,6 +1175,146 @@ constexpr void for_each_signal(PlantCvt<Real>& msg, Visitor&& visit) {
   visit(signals::kPlantCvtCvtAliveCounter, msg.alive_counter);
 }
 
+/// PLANT_ACCUM (0x140, PLANT, every 10 ms, E2E data ID 0x1106): State of the hydraulic accumulator
+/// and the driver's brake demand; sent only in the accumulator mode (docs/accumulator.md), before
+/// PLANT_SYNC.
+/// The CRC (AccumCrc) is not a member: encode() computes it, decode() checks it.
+template <typename Real>
+struct PlantAccum {
+  static constexpr std::uint32_t kId = ids::kPlantAccum;                ///< identifier
+  static constexpr std::uint8_t kDlc = 8;                           ///< payload bytes
+  static constexpr std::uint16_t kCycleTimeMs = 10;                ///< GenMsgCycleTime
+  static constexpr std::uint16_t kDataId = data_ids::kPlantAccum;  ///< E2EDataId
+  static constexpr Node kSender = Node::plant;                    ///< transmitter
+  static constexpr const char* kName = "PLANT_ACCUM";          ///< DBC name
+
+  /// Accumulator gas pressure (= the CVT's high-pressure side in the accumulator mode); working
+  /// range 120..350 bar. AccumPressure: [0.0, 500.0] bar, LSB 0.1.
+  Real accum_pressure_bar = Real(0);
+  /// Accumulator state of charge: stored energy between p_min (0) and p_max (1). AccumSoc: [0.0,
+  /// 1.0], LSB 0.0001.
+  Real accum_soc = Real(0);
+  /// Braking torque per driven wheel the driver asks for (friction plus regenerative), >= 0.
+  /// BrakeTorqueDemand: [0.0, 4000.0] Nm, LSB 0.1.
+  Real brake_torque_demand_nm = Real(0);
+  /// E2E alive counter of PLANT_ACCUM: +1 per transmission, 15 wraps to 0. AccumAliveCounter: [0,
+  /// 15].
+  std::uint8_t alive_counter = 0;
+};
+
+/// Encodes one PLANT_ACCUM into `frame` (ID, DLC 8, signals, alive counter, E2E CRC).
+/// Returns ok; not_finite for a NaN/inf value; out_of_range for a value (or counter) outside
+/// the DBC range or an undefined enum value. `frame` is untouched unless ok.
+/// Cost: 4 signal scalings and bit writes, 9 CRC table look-ups; no heap.
+template <typename Real>
+inline Status encode(const PlantAccum<Real>& msg, Frame& frame) noexcept {
+  std::int64_t raw[4] = {};
+  Status status = Status::ok;
+  status = scale_to_raw<Real>(msg.accum_pressure_bar,
+      static_cast<Real>(0.1), static_cast<Real>(0.0), 0, 5000, raw[0]);
+  if (status != Status::ok) {
+    return status;
+  }
+  status = scale_to_raw<Real>(msg.accum_soc,
+      static_cast<Real>(0.0001), static_cast<Real>(0.0), 0, 10000, raw[1]);
+  if (status != Status::ok) {
+    return status;
+  }
+  status = scale_to_raw<Real>(msg.brake_torque_demand_nm,
+      static_cast<Real>(0.1), static_cast<Real>(0.0), 0, 40000, raw[2]);
+  if (status != Status::ok) {
+    return status;
+  }
+  status = integer_to_raw(static_cast<std::int64_t>(msg.alive_counter), 0, 15, raw[3]);
+  if (status != Status::ok) {
+    return status;
+  }
+  Frame out{};
+  out.id = ids::kPlantAccum;
+  out.dlc = 8;
+  put_bits_le(out.data, 16, 16, static_cast<std::uint64_t>(raw[0]));
+  put_bits_le(out.data, 32, 16, static_cast<std::uint64_t>(raw[1]));
+  put_bits_le(out.data, 48, 16, static_cast<std::uint64_t>(raw[2]));
+  put_bits_le(out.data, 8, 4, static_cast<std::uint64_t>(raw[3]));
+  // The counter was range-checked above, so protect() cannot fail here.
+  static_cast<void>(e2e::protect(out, data_ids::kPlantAccum, static_cast<std::uint8_t>(raw[3])));
+  frame = out;
+  return Status::ok;
+}
+
+/// Decodes one PLANT_ACCUM from `frame`. Returns wrong_id, wrong_dlc (not 8), crc_mismatch, or
+/// out_of_range (a raw value outside the DBC range or an undefined enum value); `msg` is
+/// untouched unless ok. The counter sequence is the caller's: see e2e::check().
+/// Cost: 9 CRC table look-ups, 4 bit reads and scalings; no heap.
+template <typename Real>
+inline Status decode(const Frame& frame, PlantAccum<Real>& msg) noexcept {
+  if (frame.id != ids::kPlantAccum) {
+    return Status::wrong_id;
+  }
+  if (frame.dlc != 8) {
+    return Status::wrong_dlc;
+  }
+  if (frame.data[kE2eCrcByte] != e2e::crc_of(frame, data_ids::kPlantAccum)) {
+    return Status::crc_mismatch;
+  }
+  PlantAccum<Real> out{};
+  {
+    const std::int64_t raw = static_cast<std::int64_t>(get_bits_le(frame.data, 16, 16));
+    if (raw < 0 || raw > 5000) {
+      return Status::out_of_range;
+    }
+    out.accum_pressure_bar = raw_to_scaled<Real>(
+        raw, static_cast<Real>(0.1), static_cast<Real>(0.0));
+  }
+  {
+    const std::int64_t raw = static_cast<std::int64_t>(get_bits_le(frame.data, 32, 16));
+    if (raw < 0 || raw > 10000) {
+      return Status::out_of_range;
+    }
+    out.accum_soc = raw_to_scaled<Real>(
+        raw, static_cast<Real>(0.0001), static_cast<Real>(0.0));
+  }
+  {
+    const std::int64_t raw = static_cast<std::int64_t>(get_bits_le(frame.data, 48, 16));
+    if (raw < 0 || raw > 40000) {
+      return Status::out_of_range;
+    }
+    out.brake_torque_demand_nm = raw_to_scaled<Real>(
+        raw, static_cast<Real>(0.1), static_cast<Real>(0.0));
+  }
+  {
+    const std::int64_t raw = static_cast<std::int64_t>(get_bits_le(frame.data, 8, 4));
+    if (raw < 0 || raw > 15) {
+      return Status::out_of_range;
+    }
+    out.alive_counter = static_cast<std::uint8_t>(raw);
+  }
+  msg = out;
+  return Status::ok;
+}
+
+/// Calls `visit(const SignalInfo&, const Field&)` for every signal of one PLANT_ACCUM but the
+/// CRC, in DBC order with the alive counter last (for loggers, probes, plots).
+/// Returns nothing. Cost: one call per signal.
+template <typename Real, typename Visitor>
+constexpr void for_each_signal(const PlantAccum<Real>& msg, Visitor&& visit) {
+  visit(signals::kPlantAccumAccumPressure, msg.accum_pressure_bar);
+  visit(signals::kPlantAccumAccumSoc, msg.accum_soc);
+  visit(signals::kPlantAccumBrakeTorqueDemand, msg.brake_torque_demand_nm);
+  visit(signals::kPlantAccumAccumAliveCounter, msg.alive_counter);
+}
+
+/// Calls `visit(const SignalInfo&, Field&)` for every signal of one PLANT_ACCUM but the
+/// CRC, in DBC order with the alive counter last (for loggers, probes, plots).
+/// Returns nothing. Cost: one call per signal.
+template <typename Real, typename Visitor>
+constexpr void for_each_signal(PlantAccum<Real>& msg, Visitor&& visit) {
+  visit(signals::kPlantAccumAccumPressure, msg.accum_pressure_bar);
+  visit(signals::kPlantAccumAccumSoc, msg.accum_soc);
+  visit(signals::kPlantAccumBrakeTorqueDemand, msg.brake_torque_demand_nm);
+  visit(signals::kPlantAccumAccumAliveCounter, msg.alive_counter);
+}
+
 /// ECU_STATUS (0x190, ECU, every 10 ms, E2E data ID 0x1202): Controller health and decision: state,
 /// per-input fault flags, why the hybrid path is off, predicted efficiencies.
 /// The CRC (StatCrc) is not a member: encode() computes it, decode() checks it.
@@ -1759,6 +1912,9 @@ constexpr Status visit_message_type(std::uint32_t id, Visitor&& visit) {
       return Status::ok;
     case ids::kPlantCvt:
       visit(PlantCvt<Real>{});
+      return Status::ok;
+    case ids::kPlantAccum:
+      visit(PlantAccum<Real>{});
       return Status::ok;
     case ids::kEcuStatus:
       visit(EcuStatus<Real>{});

@@ -3,6 +3,7 @@
 #pragma once
 #include <cstdint>
 
+#include "hhv/control/energy_management.hpp"
 #include "hhv/model/calibration.hpp"
 #include "hhv/model/cvt_limits.hpp"
 #include "hhv/model/optimiser.hpp"
@@ -77,6 +78,9 @@ struct ControllerCalibration {
   /// Activation: ... and the wheel torque demand per wheel exceeds this (N·m). Default 1 N·m
   /// (the thesis: α̂m = 0 when stationary or decelerating). Must be ≥ 0; keeps ψ (Eq. 2.39) finite.
   Real min_wheel_torque_Nm = Real(1);
+  /// The accumulator mode (issue 9, docs/accumulator.md): PLANT_ACCUM is supervised and the
+  /// energy management's signed α̂m replaces the optimiser's. Off by default.
+  AccumulatorCalibration<Real> accumulator{};
 };
 
 }  // namespace hhv::control

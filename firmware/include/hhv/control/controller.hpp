@@ -87,6 +87,26 @@ const char* invalid_calibration_field(const ControllerCalibration<Real>& cal) no
   }
   if (!non_negative(cal.min_wheel_speed_rad_s)) return "min_wheel_speed_rad_s";
   if (!non_negative(cal.min_wheel_torque_Nm)) return "min_wheel_torque_Nm";
+  if (cal.accumulator.enabled) {
+    const AccumulatorCalibration<Real>& a = cal.accumulator;
+    auto fraction = [](Real x) { return is_finite(x) && x > Real(0) && x <= Real(1); };
+    if (!positive(a.min_pressure_Pa) || !(a.max_pressure_Pa > a.min_pressure_Pa)) {
+      return "accumulator.min_pressure_Pa";
+    }
+    if (!non_negative(a.pressure_margin_Pa)) return "accumulator.pressure_margin_Pa";
+    if (!fraction(a.motor_volumetric_efficiency)) return "accumulator.motor_volumetric_efficiency";
+    if (!fraction(a.motor_torque_efficiency)) return "accumulator.motor_torque_efficiency";
+    if (!positive(a.motor_max_speed_rad_s)) return "accumulator.motor_max_speed_rad_s";
+    if (!non_negative(a.equivalence_min) || !(a.equivalence_max >= a.equivalence_min)) {
+      return "accumulator.equivalence_min";
+    }
+    if (!is_finite(a.equivalence_factor) || !is_finite(a.soc_feedback_gain)) {
+      return "accumulator.equivalence_factor";
+    }
+    if (!is_finite(a.soc_target)) return "accumulator.soc_target";
+    if (!non_negative(a.idle_fuel_rate_g_s)) return "accumulator.idle_fuel_rate_g_s";
+    if (!positive(a.rate_limit_per_s)) return "accumulator.rate_limit_per_s";
+  }
   return nullptr;
 }
 
@@ -179,6 +199,23 @@ class Controller {
         }
         break;
       }
+      case hhv::can::ids::kPlantAccum: {
+        if (!cal_.accumulator.enabled) {
+          result = FrameResult::ignored;
+          count_up(ignored_frames_);
+          break;
+        }
+        // Supervised like the other inputs (DLC, CRC, counter, range; timeout in step()), in
+        // slot 0 of a monitor of its own: ECU_STATUS has no flags for it (docs/accumulator.md).
+        hhv::can::PlantAccum<Real> m{};
+        result = accum_monitor_.accept(InputId::sync, frame, now_us, m);
+        if (result == FrameResult::accepted) {
+          accum_pressure_Pa_ = m.accum_pressure_bar * kPaPerBar;
+          accum_soc_ = m.accum_soc;
+          brake_demand_Nm_ = m.brake_torque_demand_nm;
+        }
+        break;
+      }
       case hhv::can::ids::kEcuCommand:
       case hhv::can::ids::kEcuStatus:
         result = FrameResult::ignored;
@@ -212,6 +249,9 @@ class Controller {
       }
       outputs_.sync_step_echo = inputs_.sync_step;
     }
+    if (cal_.accumulator.enabled && status_ != ControllerStatus::bad_calibration) {
+      energy_management(now_us);
+    }
     transmit_command();
     transmit_status();
     sync_pending_ = false;
@@ -228,6 +268,10 @@ class Controller {
   const InputMonitor& monitor() const noexcept { return monitor_; }
   /// The calibration in use. Cost: O(1).
   const ControllerCalibration<Real>& calibration() const noexcept { return cal_; }
+  /// The accumulator mode: PLANT_ACCUM's supervision (slot 0 = PLANT_ACCUM). Cost: O(1).
+  const InputMonitor& accumulator_monitor() const noexcept { return accum_monitor_; }
+  /// The accumulator mode: the energy management's decision of the latest step. Cost: O(1).
+  const EnergyDecision<Real>& energy_decision() const noexcept { return energy_decision_; }
   /// Whether the constructor's arguments are usable. Cost: O(1).
   ControllerStatus status() const noexcept { return status_; }
   /// SyncStep of the latest valid PLANT_SYNC (its low 16 bits are echoed in ECU_COMMAND).
@@ -244,6 +288,36 @@ class Controller {
   const hhv::can::Frame& last_status_frame() const noexcept { return status_frame_; }
 
  private:
+  /// The accumulator mode, after the core: replaces the core's command by the energy
+  /// management's signed α̂m, rate-limited; in INIT the core's (invalid) command stands; in
+  /// DEGRADED or with PLANT_ACCUM lost the command ramps to 0 at degraded_ramp_per_s.
+  /// Cost: one energy_management_step (≤ 22 BSFC evaluations).
+  void energy_management(std::uint64_t now_us) noexcept {
+    accum_monitor_.evaluate(cal_.timeouts, now_us, accum_validity_);
+    if (outputs_.state == State::init) return;
+    const bool usable = outputs_.state != State::degraded && accum_validity_[0].valid;
+    Real target = Real(0), rate = cal_.degraded_ramp_per_s;
+    if (usable) {
+      energy_decision_ = energy_management_step(
+          cal_.accumulator, cal_.model, bsfc_, inputs_.wheel_speed_rad_s,
+          inputs_.wheel_torque_demand_Nm, brake_demand_Nm_, inputs_.gear, accum_pressure_Pa_,
+          accum_soc_);
+      target = energy_decision_.alpha_m;
+      rate = cal_.accumulator.rate_limit_per_s;
+    } else {
+      energy_decision_ = EnergyDecision<Real>{};
+    }
+    if (!is_finite(target)) target = Real(0);
+    const Real max_step = rate * cal_.step_period_s;
+    Real delta = target - accum_command_;
+    if (delta > max_step) delta = max_step;
+    if (delta < -max_step) delta = -max_step;
+    accum_command_ += delta;
+    if (!is_finite(accum_command_)) accum_command_ = Real(0);
+    outputs_.motor_displacement_command = accum_command_;
+    outputs_.command_valid = true;
+  }
+
   static constexpr Real kRadPerSecPerRpm = Real(3.14159265358979323846 / 30.0);  ///< rpm → rad/s
   static constexpr Real kPaPerBar = Real(1e5);                                     ///< bar → Pa
 
@@ -365,6 +439,14 @@ class Controller {
   std::uint32_t steps_without_sync_ = 0;     ///< grow-only, see Counters
   std::uint32_t encode_failures_ = 0;        ///< grow-only, see Counters
   std::uint32_t transmit_failures_ = 0;      ///< grow-only, see Counters
+  // The accumulator mode.
+  InputMonitor accum_monitor_{};             ///< PLANT_ACCUM in slot 0
+  InputValidity accum_validity_[kInputCount] = {};  ///< slot 0 used
+  Real accum_pressure_Pa_ = Real(0);         ///< freshest valid AccumPressure, Pa
+  Real accum_soc_ = Real(0);                 ///< freshest valid AccumSoc
+  Real brake_demand_Nm_ = Real(0);           ///< freshest valid BrakeTorqueDemand, N·m
+  Real accum_command_ = Real(0);             ///< the rate-limited signed command
+  EnergyDecision<Real> energy_decision_{};   ///< of the latest step
 };
 
 }  // namespace hhv::control
