@@ -95,7 +95,13 @@ def check_candump(messages, candump_lines):
         ident, data = frame.split("#")
         assert channel == "vcan0"
         parsed.append((int(ident, 16), bytes.fromhex(data)))
-    assert parsed == frames_of(messages)
+    # Same frames; per message in the same order. Across messages from two processes the order
+    # may differ between two receivers: a 2-CPU guest delivers each sender's frames from its own
+    # CPU's backlog, so candump and python-can can see the interleaving differently.
+    recorded = frames_of(messages)
+    assert len(parsed) == len(recorded)
+    by_id = lambda frames: {i: [d for j, d in frames if j == i] for i, _ in frames}  # noqa: E731
+    assert by_id(parsed) == by_id(recorded)
     assert can  # python-can parsed the same log format in the replay test
 
 
@@ -185,7 +191,10 @@ def test_canplayer_replays_the_recording_onto_vcan1(lockstep, db):
                        capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr
     replayed = rec.stop()
-    assert frames_of(replayed) == frames_of(messages[:3000])
+    # canplayer is one sender: the replay keeps the log's order exactly.
+    logged = [(int(f.split("#")[0], 16), bytes.fromhex(f.split("#")[1]))
+              for f in (line.split()[2] for line in excerpt)]
+    assert frames_of(replayed) == logged
     assert all(m.channel == "vcan1" for m in replayed)
     with can.Logger(str(out / "vcan1.log")) as log:
         for m in replayed:
