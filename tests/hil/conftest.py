@@ -233,12 +233,14 @@ def flags_set(status):
 # Sensor values at which the controller commands α̂m = 1 (ACTIVE): the four frames before the
 # first ECE15 step whose ECU_COMMAND is 1 (step 14222 of a loopback run, decoded with cantools).
 # An input to the fault tests, which assert the ACTIVE state and command 1 before each fault.
+# A point where the controller engages the CVT (ACTIVE, α̂m ≈ 0.97) with the CVT limits the
+# host ECU knows: HWFET step 1033 of `hhv run --csv` (10.1 m/s accelerating in 3rd gear).
 ACTIVE_POINT = {
-    "PLANT_WHEEL": {"RearWheelSpeed": 44.21, "VehicleSpeed": 13.48},
-    "PLANT_DEMAND": {"WheelTorqueDemand": 162.7, "VehicleAccelDemand": 0.521},
-    "PLANT_ENGINE": {"EngineGear": 4, "EngineSpeed": 2130.25, "EngineTorque": 114.5,
-                     "FuelRate": 2.483},
-    "PLANT_CVT": {"MotorSwashRatio": 0.2, "PumpSwashRatio": 0.3338, "CvtPressure": 206.9},
+    "PLANT_WHEEL": {"RearWheelSpeed": 33.05, "VehicleSpeed": 10.08},
+    "PLANT_DEMAND": {"WheelTorqueDemand": 271.6, "VehicleAccelDemand": 0.983},
+    "PLANT_ENGINE": {"EngineGear": 3, "EngineSpeed": 1868.75, "EngineTorque": 125.9,
+                     "FuelRate": 2.29},
+    "PLANT_CVT": {"MotorSwashRatio": 0.25, "PumpSwashRatio": 0.5222, "CvtPressure": 206.9},
 }
 
 

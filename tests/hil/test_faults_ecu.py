@@ -1,6 +1,6 @@
 # Fault injection against `hhv ecu` alone on vcan0: python-can plays the plant (every frame, CRC,
 # counter, DLC and range under test control) and reads the reaction back from ECU_STATUS/COMMAND.
-"""Each case: 30 good steps at an operating point where the controller commands α̂m = 1 (ACTIVE),
+"""Each case: 30 good steps at an operating point where the controller commands α̂m ≈ 0.97 (ACTIVE),
 then the fault, then good steps again. Asserted from the ECU's own frames: the fault flag, entry
 into DEGRADED, the ramp of the command to 0 at degraded_ramp_per_s (10 /s = 0.1 per 10 ms step),
 recovery after recovery_good_steps (10) good steps, back to ACTIVE; the ECU exits cleanly. The
@@ -16,7 +16,7 @@ STEP_S = 0.010
 DEGRADED_RAMP_PER_S = 10.0       # ControllerCalibration::degraded_ramp_per_s
 RECOVERY_GOOD_STEPS = 10         # ControllerCalibration::recovery_good_steps
 TIMEOUT_STEPS = 3                # 30 ms input timeout = 3 steps; lost when older than that
-RAMP_STEPS = math.ceil(1.0 / (DEGRADED_RAMP_PER_S * STEP_S))  # 1 -> 0: 10 steps
+
 PRE, POST = 30, 45
 
 
@@ -84,12 +84,14 @@ def check(m, flag, detect_within=0, fault_steps=1):
     assert flag in m["flags"], m
     assert m["steps_to_degraded"] is not None and m["steps_to_degraded"] <= detect_within, m
     assert m["steps_to_command_0"] is not None, m
-    if m["command_before"] < 1:
-        print(f"note: command {m['command_before']} before the fault, ramp from 1 not checked")
+    per_step = DEGRADED_RAMP_PER_S * STEP_S
+    if m["command_before"] <= 0:
+        print(f"note: command {m['command_before']} before the fault, no ramp to check")
     else:
-        # The command ramps 1 -> 0 at 0.1 per step from the step DEGRADED is entered.
-        assert m["steps_to_command_0"] - m["steps_to_degraded"] == RAMP_STEPS - 1, m
-    assert all(abs(b - a + DEGRADED_RAMP_PER_S * STEP_S) < 1e-3 for a, b in
+        # From the step DEGRADED is entered the command falls by 0.1 a step (less on the last).
+        steps = math.ceil(round(m["command_before"] / per_step, 6))
+        assert m["steps_to_command_0"] - m["steps_to_degraded"] == steps - 1, m
+    assert all(abs(b - a + min(per_step, a)) < 1e-3 for a, b in
                zip(m["ramp"], m["ramp"][1:])), m
     assert m["recovery_good_steps"] == RECOVERY_GOOD_STEPS, m
     assert m["steps_until_active_again"] is not None, m
