@@ -1,5 +1,5 @@
 // The vector runner's platform on the Cortex-M4F image: the vector file and the console go
-// through raw semihosting calls (no newlib stdio, so no malloc); the cycle counter is SysTick.
+// through raw semihosting calls (no newlib stdio, so no heap); the cycle counter is SysTick.
 #include <cstring>
 
 #include "runner_platform.hpp"

@@ -38,7 +38,7 @@ constexpr Crc8Table make_crc8_table() noexcept {
 inline constexpr Crc8Table kCrc8Table = make_crc8_table();
 
 /// Feeds `size` bytes into a running CRC register `reg` (no init, no final XOR).
-/// Returns the new register. Cost: one table look-up per byte.
+/// Returns the updated register. Cost: one table look-up per byte.
 constexpr std::uint8_t crc8_update(std::uint8_t reg, const std::uint8_t* bytes,
                                    std::size_t size) noexcept {
   for (std::size_t i = 0; i < size; ++i) {

@@ -109,7 +109,7 @@ constexpr void count_up(std::uint32_t& counter, std::uint32_t amount = 1) noexce
 
 /// Receiver side: checks DLC, CRC and counter sequence of one received frame of a stream.
 /// Frames with a bad DLC or CRC leave the sequence state alone; every other frame becomes the
-/// new reference (so a stream resynchronises after a jump). A jump of 15 frames or more wraps
+/// fresh reference (so a stream resynchronises after a jump). A jump of 15 frames or more wraps
 /// and cannot be told from a smaller one; detect those with a timeout.
 /// Returns {ok | initial | repeated | skipped(lost 1..14) | crc_mismatch | wrong_dlc, lost}.
 /// Cost: 9 table look-ups.

@@ -32,7 +32,7 @@ struct InputTimeouts {
   std::uint64_t timeout_us[5] = {30000, 30000, 30000, 30000, 30000};
 };
 
-/// The controller's calibration. A plain aggregate; copy it freely. Costs nothing at run time.
+/// The controller's calibration. A plain aggregate; copy it at will. Costs nothing at run time.
 /// controller.hpp's validate() says which field is out of its documented range.
 template <typename Real>
 struct ControllerCalibration {

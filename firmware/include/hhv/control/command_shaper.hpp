@@ -45,7 +45,7 @@ constexpr Real clamp_finite(Real x, Real lo, Real hi) noexcept {
   return x;
 }
 
-/// Moves `from` towards `to` by at most `max_step`. Returns the new value. Cost: O(1).
+/// Moves `from` towards `to` by at most `max_step`. Returns the moved value. Cost: O(1).
 template <typename Real>
 constexpr Real step_towards(Real from, Real to, Real max_step) noexcept {
   if (to > from + max_step) return from + max_step;
@@ -59,7 +59,7 @@ constexpr Real step_towards(Real from, Real to, Real max_step) noexcept {
 /// target_deadband (or reaches an end, 0 or 1). The command then moves towards the target by at
 /// most rate_limit_per_s × step_period_s (degraded_ramp_per_s × step_period_s towards 0 when
 /// ramp_to_zero). A non-finite optimum or gain counts as not allowed. The result is finite and
-/// in [0, 1]. Returns the new command (also in `s.command`). Cost: O(1), no model evaluation.
+/// in [0, 1]. Returns the updated command (also in `s.command`). Cost: O(1), no model evaluation.
 template <typename Real>
 Real shape_command(const ControllerCalibration<Real>& cal, ShaperState<Real>& s,
                    const ShaperRequest<Real>& r) noexcept {

@@ -116,7 +116,7 @@ struct Counters {
   std::uint32_t unknown_id_frames = 0;    ///< frames whose ID is not in the DBC
   std::uint32_t ignored_frames = 0;       ///< DBC frames the ECU does not receive (its own)
   std::uint32_t steps = 0;                ///< step() calls
-  std::uint32_t steps_without_sync = 0;   ///< step() calls with no new PLANT_SYNC since the last
+  std::uint32_t steps_without_sync = 0;   ///< step() calls with no fresh PLANT_SYNC since the last
   std::uint32_t degraded_entries = 0;     ///< transitions into DEGRADED
   std::uint32_t recoveries = 0;           ///< transitions DEGRADED → STANDBY
   std::uint32_t nonfinite_rejections = 0; ///< non-finite optimum, gain or command replaced by 0

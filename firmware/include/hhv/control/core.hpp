@@ -1,4 +1,4 @@
-// The controller's pure core, free of CAN types: one fixed step from Inputs to Outputs —
+// The controller's pure core, without CAN types: one fixed step from Inputs to Outputs —
 // plausibility, supervision, gating, the α̂m optimisation of the thesis model, command shaping.
 #pragma once
 #include <cstdint>

@@ -124,7 +124,7 @@ EnergyDecision<Real> energy_management_step(const AccumulatorCalibration<Real>& 
     if (alpha > Real(1)) continue;
     if ((alpha > Real(0) && !can_draw) || (alpha < Real(0) && !can_charge)) continue;
     // The engine charges only below the target: above it, braking alone fills the accumulator
-    // (at the idle fuel floor charging looks free, and the charge would not be used).
+    // (at the idle fuel floor charging looks costless, and the charge would not be used).
     if (alpha < Real(0) && !(soc < a.soc_target)) continue;
     const Real c = cost(alpha);
     if (c >= Real(0) && c < best) {

@@ -121,7 +121,7 @@ class InputMonitor {
   /// The validity of every input at `now_us`, for one control step: the faults seen since the
   /// previous call plus a timeout for each input whose latest valid frame (or, never received,
   /// the first time the monitor was given) is more than its timeout old. Entering a timeout
-  /// counts once and forgets the E2E counter, so the next frame starts a new sequence. Clears
+  /// counts once and forgets the E2E counter, so the next frame starts a fresh sequence. Clears
   /// the pending faults. Cost: kInputCount iterations, O(1) each.
   void evaluate(const InputTimeouts& timeouts, std::uint64_t now_us,
                 InputValidity (&out)[kInputCount]) noexcept {

@@ -45,7 +45,7 @@ constexpr InputHealth health_of(const InputValidity (&validity)[kInputCount]) no
 ///   DEGRADED    | otherwise                                   | DEGRADED
 ///
 /// A good step is one in which every input is valid. STANDBY ⇄ ACTIVE is phase 2
-/// (state_after_command). Returns the new state (also stored in `s`). Cost: O(1).
+/// (state_after_command). Returns the next state (also stored in `s`). Cost: O(1).
 inline State supervise(SupervisorState& s, const InputHealth& health,
                        std::uint32_t recovery_good_steps) noexcept {
   const bool good = health.all_valid && !health.any_fault;
@@ -78,7 +78,7 @@ inline State supervise(SupervisorState& s, const InputHealth& health,
 }
 
 /// Phase 2 of a step, once the command is shaped: in STANDBY or ACTIVE, ACTIVE while the
-/// command is > 0 and STANDBY while it is 0; INIT and DEGRADED are kept. Returns the new state
+/// command is > 0 and STANDBY while it is 0; INIT and DEGRADED are kept. Returns the next state
 /// (also stored in `s`). Cost: O(1).
 template <typename Real>
 State state_after_command(SupervisorState& s, Real motor_displacement_command) noexcept {

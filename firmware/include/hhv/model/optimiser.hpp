@@ -33,7 +33,7 @@ struct OptimiserSettings {
 /// α̂m > 0 is then evaluated again in full with evaluate_at_wheel for the Evaluation the caller
 /// gets. Deterministic; costs 1 + coarse_points + golden_iterations + 2 objective evaluations
 /// (27 by default; `Choice::evaluations` counts the points searched), plus that re-evaluation
-/// of the chosen point (not counted: no new point; its instructions are in docs/PERFORMANCE.md).
+/// of the chosen point (not counted: no further point; its instructions are in docs/PERFORMANCE.md).
 template <typename Real>
 Choice<Real> optimise_at_wheel(const Calibration<Real>& cal, const BsfcPolynomial<Real>& bsfc,
                                Real wheel_speed, Real wheel_torque, Real gearbox_ratio,
