@@ -140,7 +140,7 @@ def test_dbc_loads_strictly_in_cantools_without_warnings(caplog):
         db = cantools.database.load_file(str(DBC), strict=True)
     assert [str(w.message) for w in python_warnings] == []
     assert [r.getMessage() for r in caplog.records if r.levelno >= logging.WARNING] == []
-    assert len(db.messages) == 8
+    assert len(db.messages) == 9
 
 
 def test_dbc_loads_in_canmatrix_without_warnings(caplog):
@@ -155,7 +155,7 @@ def test_dbc_loads_in_canmatrix_without_warnings(caplog):
     assert [str(w.message) for w in python_warnings] == []
     assert matrix.load_errors == []
     assert sorted(f.arbitration_id.id for f in matrix.frames) == [
-        0x080, 0x090, 0x100, 0x110, 0x120, 0x130, 0x140, 0x190]
+        0x080, 0x090, 0x100, 0x110, 0x120, 0x130, 0x140, 0x150, 0x190]
     assert int(matrix.attributes["Baudrate"]) == 500000
 
 
@@ -165,6 +165,7 @@ REQUIRED_MESSAGES = {
     "PLANT_DEMAND": (0x110, "PLANT"), "PLANT_ENGINE": (0x120, "PLANT"),
     "PLANT_CVT": (0x130, "PLANT"), "ECU_STATUS": (0x190, "ECU"),
     "PLANT_ACCUM": (0x140, "PLANT"),  # the accumulator mode only (docs/accumulator.md)
+    "ECU_ENERGY": (0x150, "ECU"),     # the accumulator mode only
 }
 # signal: (message, must cover [lo, hi], coarsest allowed resolution or None, must be signed)
 REQUIRED_SIGNALS = {
@@ -186,6 +187,10 @@ REQUIRED_SIGNALS = {
     "AccumPressure": ("PLANT_ACCUM", 0, 350, 0.1, None),
     "AccumSoc": ("PLANT_ACCUM", 0, 1, 1e-3, None),
     "BrakeTorqueDemand": ("PLANT_ACCUM", 0, 1600, 0.1, None),
+    "CmdEngineStop": ("ECU_COMMAND", 0, 1, 1, False),
+    "EnergyMode": ("ECU_ENERGY", 0, 6, 1, False),
+    "EquivalenceFactor": ("ECU_ENERGY", 0, 10, 1e-3, False),
+    "EquivalentFuelRate": ("ECU_ENERGY", 0, 20, 1e-3, False),
 }
 
 
@@ -214,9 +219,11 @@ def test_dbc_has_the_agreed_messages_and_layout(db):
             span = (-(1 << (s.length - 1)), (1 << (s.length - 1)) - 1) if s.is_signed \
                 else (0, (1 << s.length) - 1)
             assert span[0] <= lo <= hi <= span[1], f"{s.name}: [min|max] does not fit its bits"
-    assert len(ids) == 8, "E2EDataId values must be unique"
+    assert len(ids) == 9, "E2EDataId values must be unique"
     assert data_id(db.get_message_by_name("PLANT_ACCUM")) == 0x1106
-    assert not any(0x141 <= m.frame_id < 0x180 for m in db.messages), "0x141.. is reserved"
+    assert data_id(db.get_message_by_name("ECU_ENERGY")) == 0x1203
+    assert [m.frame_id for m in db.messages if 0x140 <= m.frame_id < 0x180] == [0x140, 0x150], \
+        "0x140..0x17F is the accumulator mode's range"
 
 
 @pytest.mark.parametrize("name", sorted(REQUIRED_SIGNALS))
@@ -238,6 +245,9 @@ def test_status_frame_has_one_fault_bit_per_input_and_check(db):
         for c, chk in enumerate(checks):
             s = status.get_signal_by_name(f"Flt{inp}{chk}")
             assert (s.start, s.length) == (16 + 5 * i + c, 1)
+    energy = db.get_message_by_name("ECU_ENERGY")  # PLANT_ACCUM's flags, same order
+    for c, chk in enumerate(checks):
+        assert (energy.get_signal_by_name(f"FltAccum{chk}").start, 1) == (16 + c, 1)
     assert {str(v) for v in status.get_signal_by_name("EcuState").choices.values()} == {
         "INIT", "STANDBY", "ACTIVE", "DEGRADED"}
     reasons = {str(v) for v in status.get_signal_by_name("InactiveReason").choices.values()}
@@ -250,7 +260,7 @@ def test_bus_load_is_below_30_percent():
     assert busload.frame_bits_worst_case(8) == 135  # 47 + 64 + floor(97 / 4)
     assert busload.frame_bits_worst_case(0) == 55   # 47 + 0 + floor(33 / 4)
     assert load.bitrate_bit_s == 500000
-    assert len(load.messages) == 8
+    assert len(load.messages) == 9
     expected = sum(busload.frame_bits_worst_case(m.payload_bytes) * 1000 / m.period_ms
                    for m in load.messages) / 500000 * 100
     assert math.isclose(load.load_pct, expected)

@@ -79,9 +79,10 @@ def test_bus_load_matches_the_dbc_worst_case(constant_log):
         import busload
     finally:
         sys.path.pop(0)
-    # Every DBC message at its cycle time but PLANT_ACCUM, sent only in the accumulator mode
-    # (docs/accumulator.md) and not in this log.
-    expected = sum(m.load_pct for m in busload.compute(DBC).messages if m.name != "PLANT_ACCUM")
+    # Every DBC message at its cycle time but PLANT_ACCUM and ECU_ENERGY, sent only in the
+    # accumulator mode (docs/accumulator.md) and not in this log.
+    expected = sum(m.load_pct for m in busload.compute(DBC).messages
+                   if m.name not in ("PLANT_ACCUM", "ECU_ENERGY"))
     s = summary(constant_log)
     assert s["bus_load"]["bitrate_bit_s"] == 500000
     assert s["bus_load"]["worst_case_pct"] == pytest.approx(expected, rel=1e-3)

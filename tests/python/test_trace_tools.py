@@ -48,9 +48,10 @@ def test_decode_wide_has_one_column_per_signal_and_holds_values(ramp_log, tmp_pa
     assert r.returncode == 0, r.stderr
     rows = list(csv.DictReader(out.open()))
     db = cantools.database.load_file(str(DBC))
-    # PLANT_ACCUM is sent only in the accumulator mode (docs/accumulator.md), not in this log.
+    # PLANT_ACCUM and ECU_ENERGY are sent only in the accumulator mode (docs/accumulator.md),
+    # not in this log.
     expected_cols = {f"{m.name}.{s.name}" for m in db.messages for s in m.signals
-                     if m.name != "PLANT_ACCUM"}
+                     if m.name not in ("PLANT_ACCUM", "ECU_ENERGY")}
     assert expected_cols <= set(rows[0].keys())
     assert len(rows) == STEPS * 7
     wheel_rows = [r for r in rows if r["message"] == "PLANT_WHEEL"]

@@ -26,7 +26,7 @@ namespace hhv::can {
 /// Bit rate of the HIL bus (DBC BA_ "Baudrate").
 inline constexpr std::uint32_t kBusBitrate_bit_s = 500000;
 /// Number of messages in the DBC.
-inline constexpr std::size_t kMessageCount = 8;
+inline constexpr std::size_t kMessageCount = 9;
 
 /// The nodes of the bus (DBC BU_).
 enum class Node : std::uint8_t {
@@ -43,6 +43,7 @@ inline constexpr std::uint32_t kPlantDemand = 0x110;  ///< PLANT_DEMAND
 inline constexpr std::uint32_t kPlantEngine = 0x120;  ///< PLANT_ENGINE
 inline constexpr std::uint32_t kPlantCvt = 0x130;  ///< PLANT_CVT
 inline constexpr std::uint32_t kPlantAccum = 0x140;  ///< PLANT_ACCUM
+inline constexpr std::uint32_t kEcuEnergy = 0x150;  ///< ECU_ENERGY
 inline constexpr std::uint32_t kEcuStatus = 0x190;  ///< ECU_STATUS
 }  // namespace ids
 
@@ -55,6 +56,7 @@ inline constexpr std::uint16_t kPlantDemand = 0x1103;  ///< PLANT_DEMAND
 inline constexpr std::uint16_t kPlantEngine = 0x1104;  ///< PLANT_ENGINE
 inline constexpr std::uint16_t kPlantCvt = 0x1105;  ///< PLANT_CVT
 inline constexpr std::uint16_t kPlantAccum = 0x1106;  ///< PLANT_ACCUM
+inline constexpr std::uint16_t kEcuEnergy = 0x1203;  ///< ECU_ENERGY
 inline constexpr std::uint16_t kEcuStatus = 0x1202;  ///< ECU_STATUS
 }  // namespace data_ids
 
@@ -85,12 +87,13 @@ struct SignalInfo {
 /// Every message of the DBC, sorted by identifier.
 inline constexpr MessageInfo kMessages[kMessageCount] = {
     {ids::kPlantSync, "PLANT_SYNC", 8, 10, data_ids::kPlantSync, Node::plant, 5},
-    {ids::kEcuCommand, "ECU_COMMAND", 8, 10, data_ids::kEcuCommand, Node::ecu, 5},
+    {ids::kEcuCommand, "ECU_COMMAND", 8, 10, data_ids::kEcuCommand, Node::ecu, 6},
     {ids::kPlantWheel, "PLANT_WHEEL", 8, 10, data_ids::kPlantWheel, Node::plant, 4},
     {ids::kPlantDemand, "PLANT_DEMAND", 8, 10, data_ids::kPlantDemand, Node::plant, 4},
     {ids::kPlantEngine, "PLANT_ENGINE", 8, 10, data_ids::kPlantEngine, Node::plant, 6},
     {ids::kPlantCvt, "PLANT_CVT", 8, 10, data_ids::kPlantCvt, Node::plant, 5},
     {ids::kPlantAccum, "PLANT_ACCUM", 8, 10, data_ids::kPlantAccum, Node::plant, 5},
+    {ids::kEcuEnergy, "ECU_ENERGY", 8, 10, data_ids::kEcuEnergy, Node::ecu, 10},
     {ids::kEcuStatus, "ECU_STATUS", 8, 10, data_ids::kEcuStatus, Node::ecu, 31},
 };
 
@@ -152,6 +155,50 @@ constexpr bool is_sync_phase_value(std::int64_t raw) noexcept {
     case 1:
     case 2:
     case 3:
+      return true;
+    default:
+      return false;
+  }
+}
+
+/// What the energy management does this step: the engine alone, motor assist, the motor alone with
+/// the engine stopped, the engine charging the accumulator, regenerative braking, standing with the
+/// engine stopped, or nothing (inputs unusable). (ECU_ENERGY.EnergyMode, DBC VAL_ table.)
+enum class EnergyMode : std::uint8_t {
+  none = 0,
+  engine_only = 1,
+  assist = 2,
+  motor_only = 3,
+  engine_charging = 4,
+  regenerating = 5,
+  standing_engine_off = 6,
+};
+
+/// Name of a EnergyMode value as in the DBC. Returns a static string, "?" if undefined.
+/// Cost: one switch.
+constexpr const char* to_string(EnergyMode value) noexcept {
+  switch (value) {
+    case EnergyMode::none: return "NONE";
+    case EnergyMode::engine_only: return "ENGINE_ONLY";
+    case EnergyMode::assist: return "ASSIST";
+    case EnergyMode::motor_only: return "MOTOR_ONLY";
+    case EnergyMode::engine_charging: return "ENGINE_CHARGING";
+    case EnergyMode::regenerating: return "REGENERATING";
+    case EnergyMode::standing_engine_off: return "STANDING_ENGINE_OFF";
+  }
+  return "?";
+}
+
+/// True if `raw` is a value of the EnergyMode VAL_ table. Cost: one switch.
+constexpr bool is_energy_mode_value(std::int64_t raw) noexcept {
+  switch (raw) {
+    case 0:
+    case 1:
+    case 2:
+    case 3:
+    case 4:
+    case 5:
+    case 6:
       return true;
     default:
       return false;
@@ -253,6 +300,8 @@ inline constexpr SignalInfo kEcuCommandCmdAliveCounter = {
     "CmdAliveCounter", "-", 1.0, 0.0, 0.0, 15.0, 8, 4, false};
 inline constexpr SignalInfo kEcuCommandCmdValid = {
     "CmdValid", "-", 1.0, 0.0, 0.0, 1.0, 12, 1, false};
+inline constexpr SignalInfo kEcuCommandCmdEngineStop = {
+    "CmdEngineStop", "-", 1.0, 0.0, 0.0, 1.0, 13, 1, false};
 inline constexpr SignalInfo kEcuCommandCmdMotorDisplacement = {
     "CmdMotorDisplacement", "-", 0.0001, 0.0, -1.0, 1.0, 16, 16, true};
 inline constexpr SignalInfo kEcuCommandCmdStepEcho = {
@@ -305,6 +354,26 @@ inline constexpr SignalInfo kPlantAccumAccumSoc = {
     "AccumSoc", "-", 0.0001, 0.0, 0.0, 1.0, 32, 16, false};
 inline constexpr SignalInfo kPlantAccumBrakeTorqueDemand = {
     "BrakeTorqueDemand", "Nm", 0.1, 0.0, 0.0, 4000.0, 48, 16, false};
+inline constexpr SignalInfo kEcuEnergyEnergyCrc = {
+    "EnergyCrc", "-", 1.0, 0.0, 0.0, 255.0, 0, 8, false};
+inline constexpr SignalInfo kEcuEnergyEnergyAliveCounter = {
+    "EnergyAliveCounter", "-", 1.0, 0.0, 0.0, 15.0, 8, 4, false};
+inline constexpr SignalInfo kEcuEnergyEnergyMode = {
+    "EnergyMode", "-", 1.0, 0.0, 0.0, 7.0, 12, 4, false};
+inline constexpr SignalInfo kEcuEnergyFltAccumTimeout = {
+    "FltAccumTimeout", "-", 1.0, 0.0, 0.0, 1.0, 16, 1, false};
+inline constexpr SignalInfo kEcuEnergyFltAccumCrc = {
+    "FltAccumCrc", "-", 1.0, 0.0, 0.0, 1.0, 17, 1, false};
+inline constexpr SignalInfo kEcuEnergyFltAccumCounter = {
+    "FltAccumCounter", "-", 1.0, 0.0, 0.0, 1.0, 18, 1, false};
+inline constexpr SignalInfo kEcuEnergyFltAccumDlc = {
+    "FltAccumDlc", "-", 1.0, 0.0, 0.0, 1.0, 19, 1, false};
+inline constexpr SignalInfo kEcuEnergyFltAccumRange = {
+    "FltAccumRange", "-", 1.0, 0.0, 0.0, 1.0, 20, 1, false};
+inline constexpr SignalInfo kEcuEnergyEquivalenceFactor = {
+    "EquivalenceFactor", "-", 0.001, 0.0, 0.0, 60.0, 24, 16, false};
+inline constexpr SignalInfo kEcuEnergyEquivalentFuelRate = {
+    "EquivalentFuelRate", "g/s", 0.001, 0.0, 0.0, 60.0, 40, 16, false};
 inline constexpr SignalInfo kEcuStatusStatCrc = {
     "StatCrc", "-", 1.0, 0.0, 0.0, 255.0, 0, 8, false};
 inline constexpr SignalInfo kEcuStatusStatAliveCounter = {
@@ -523,6 +592,10 @@ struct EcuCommand {
   /// 1 when CmdMotorDisplacement is a valid command; 0 asks the plant to hold its safe default
   /// (mechanical path only). CmdValid: [0, 1].
   bool cmd_valid = false;
+  /// Accumulator mode only (0 otherwise): 1 asks the plant to stop the engine (the motor drives
+  /// alone or the vehicle stands); the plant restarts it by itself when the motor cannot meet the
+  /// driver's demand, and on a lost command (docs/accumulator.md). CmdEngineStop: [0, 1].
+  bool cmd_engine_stop = false;
   /// Commanded nondimensionalized motor swashplate angle alpha_hat_m = alpha_m / alpha_m_max
   /// (thesis Eq. 2.31), the control input; negative values are reserved for the accumulator.
   /// CmdMotorDisplacement: [-1.0, 1.0], LSB 0.0001.
@@ -537,25 +610,29 @@ struct EcuCommand {
 /// Encodes one ECU_COMMAND into `frame` (ID, DLC 8, signals, alive counter, E2E CRC).
 /// Returns ok; not_finite for a NaN/inf value; out_of_range for a value (or counter) outside
 /// the DBC range or an undefined enum value. `frame` is untouched unless ok.
-/// Cost: 4 signal scalings and bit writes, 9 CRC table look-ups; no heap.
+/// Cost: 5 signal scalings and bit writes, 9 CRC table look-ups; no heap.
 template <typename Real>
 inline Status encode(const EcuCommand<Real>& msg, Frame& frame) noexcept {
-  std::int64_t raw[4] = {};
+  std::int64_t raw[5] = {};
   Status status = Status::ok;
   status = integer_to_raw(msg.cmd_valid ? 1 : 0, 0, 1, raw[0]);
   if (status != Status::ok) {
     return status;
   }
+  status = integer_to_raw(msg.cmd_engine_stop ? 1 : 0, 0, 1, raw[1]);
+  if (status != Status::ok) {
+    return status;
+  }
   status = scale_to_raw<Real>(msg.cmd_motor_displacement,
-      static_cast<Real>(0.0001), static_cast<Real>(0.0), -10000, 10000, raw[1]);
+      static_cast<Real>(0.0001), static_cast<Real>(0.0), -10000, 10000, raw[2]);
   if (status != Status::ok) {
     return status;
   }
-  status = integer_to_raw(static_cast<std::int64_t>(msg.cmd_step_echo), 0, 65535, raw[2]);
+  status = integer_to_raw(static_cast<std::int64_t>(msg.cmd_step_echo), 0, 65535, raw[3]);
   if (status != Status::ok) {
     return status;
   }
-  status = integer_to_raw(static_cast<std::int64_t>(msg.alive_counter), 0, 15, raw[3]);
+  status = integer_to_raw(static_cast<std::int64_t>(msg.alive_counter), 0, 15, raw[4]);
   if (status != Status::ok) {
     return status;
   }
@@ -563,11 +640,12 @@ inline Status encode(const EcuCommand<Real>& msg, Frame& frame) noexcept {
   out.id = ids::kEcuCommand;
   out.dlc = 8;
   put_bits_le(out.data, 12, 1, static_cast<std::uint64_t>(raw[0]));
-  put_bits_le(out.data, 16, 16, static_cast<std::uint64_t>(raw[1]));
-  put_bits_le(out.data, 32, 16, static_cast<std::uint64_t>(raw[2]));
-  put_bits_le(out.data, 8, 4, static_cast<std::uint64_t>(raw[3]));
+  put_bits_le(out.data, 13, 1, static_cast<std::uint64_t>(raw[1]));
+  put_bits_le(out.data, 16, 16, static_cast<std::uint64_t>(raw[2]));
+  put_bits_le(out.data, 32, 16, static_cast<std::uint64_t>(raw[3]));
+  put_bits_le(out.data, 8, 4, static_cast<std::uint64_t>(raw[4]));
   // The counter was range-checked above, so protect() cannot fail here.
-  static_cast<void>(e2e::protect(out, data_ids::kEcuCommand, static_cast<std::uint8_t>(raw[3])));
+  static_cast<void>(e2e::protect(out, data_ids::kEcuCommand, static_cast<std::uint8_t>(raw[4])));
   frame = out;
   return Status::ok;
 }
@@ -575,7 +653,7 @@ inline Status encode(const EcuCommand<Real>& msg, Frame& frame) noexcept {
 /// Decodes one ECU_COMMAND from `frame`. Returns wrong_id, wrong_dlc (not 8), crc_mismatch, or
 /// out_of_range (a raw value outside the DBC range or an undefined enum value); `msg` is
 /// untouched unless ok. The counter sequence is the caller's: see e2e::check().
-/// Cost: 9 CRC table look-ups, 4 bit reads and scalings; no heap.
+/// Cost: 9 CRC table look-ups, 5 bit reads and scalings; no heap.
 template <typename Real>
 inline Status decode(const Frame& frame, EcuCommand<Real>& msg) noexcept {
   if (frame.id != ids::kEcuCommand) {
@@ -594,6 +672,13 @@ inline Status decode(const Frame& frame, EcuCommand<Real>& msg) noexcept {
       return Status::out_of_range;
     }
     out.cmd_valid = raw != 0;
+  }
+  {
+    const std::int64_t raw = static_cast<std::int64_t>(get_bits_le(frame.data, 13, 1));
+    if (raw < 0 || raw > 1) {
+      return Status::out_of_range;
+    }
+    out.cmd_engine_stop = raw != 0;
   }
   {
     const std::int64_t raw = sign_extend(get_bits_le(frame.data, 16, 16), 16);
@@ -627,6 +712,7 @@ inline Status decode(const Frame& frame, EcuCommand<Real>& msg) noexcept {
 template <typename Real, typename Visitor>
 constexpr void for_each_signal(const EcuCommand<Real>& msg, Visitor&& visit) {
   visit(signals::kEcuCommandCmdValid, msg.cmd_valid);
+  visit(signals::kEcuCommandCmdEngineStop, msg.cmd_engine_stop);
   visit(signals::kEcuCommandCmdMotorDisplacement, msg.cmd_motor_displacement);
   visit(signals::kEcuCommandCmdStepEcho, msg.cmd_step_echo);
   visit(signals::kEcuCommandCmdAliveCounter, msg.alive_counter);
@@ -638,6 +724,7 @@ constexpr void for_each_signal(const EcuCommand<Real>& msg, Visitor&& visit) {
 template <typename Real, typename Visitor>
 constexpr void for_each_signal(EcuCommand<Real>& msg, Visitor&& visit) {
   visit(signals::kEcuCommandCmdValid, msg.cmd_valid);
+  visit(signals::kEcuCommandCmdEngineStop, msg.cmd_engine_stop);
   visit(signals::kEcuCommandCmdMotorDisplacement, msg.cmd_motor_displacement);
   visit(signals::kEcuCommandCmdStepEcho, msg.cmd_step_echo);
   visit(signals::kEcuCommandCmdAliveCounter, msg.alive_counter);
@@ -1315,6 +1402,232 @@ constexpr void for_each_signal(PlantAccum<Real>& msg, Visitor&& visit) {
   visit(signals::kPlantAccumAccumAliveCounter, msg.alive_counter);
 }
 
+/// ECU_ENERGY (0x150, ECU, every 10 ms, E2E data ID 0x1203): Energy management of the accumulator
+/// mode: what it chose this step, its equivalence factor and PLANT_ACCUM's fault flags; sent only
+/// in the accumulator mode (docs/accumulator.md), after ECU_COMMAND and before ECU_STATUS.
+/// The CRC (EnergyCrc) is not a member: encode() computes it, decode() checks it.
+template <typename Real>
+struct EcuEnergy {
+  static constexpr std::uint32_t kId = ids::kEcuEnergy;                ///< identifier
+  static constexpr std::uint8_t kDlc = 8;                           ///< payload bytes
+  static constexpr std::uint16_t kCycleTimeMs = 10;                ///< GenMsgCycleTime
+  static constexpr std::uint16_t kDataId = data_ids::kEcuEnergy;  ///< E2EDataId
+  static constexpr Node kSender = Node::ecu;                    ///< transmitter
+  static constexpr const char* kName = "ECU_ENERGY";          ///< DBC name
+
+  /// What the energy management does this step: the engine alone, motor assist, the motor alone
+  /// with the engine stopped, the engine charging the accumulator, regenerative braking, standing
+  /// with the engine stopped, or nothing (inputs unusable). EnergyMode: [0, 7].
+  EnergyMode energy_mode = EnergyMode::none;
+  /// 1 while PLANT_ACCUM fails its timeout check: no valid frame within its timeout.
+  /// FltAccumTimeout: [0, 1].
+  bool flt_accum_timeout = false;
+  /// 1 while PLANT_ACCUM fails its crc check: E2E CRC mismatch. FltAccumCrc: [0, 1].
+  bool flt_accum_crc = false;
+  /// 1 while PLANT_ACCUM fails its counter check: alive counter repeated or skipped.
+  /// FltAccumCounter: [0, 1].
+  bool flt_accum_counter = false;
+  /// 1 while PLANT_ACCUM fails its dlc check: DLC is not 8. FltAccumDlc: [0, 1].
+  bool flt_accum_dlc = false;
+  /// 1 while PLANT_ACCUM fails its range check: a signal outside its DBC range. FltAccumRange: [0,
+  /// 1].
+  bool flt_accum_range = false;
+  /// ECMS equivalence factor s of this step (fuel per joule drawn from the accumulator, relative to
+  /// the fuel's heating value), after the state-of-charge feedback. EquivalenceFactor: [0.0, 60.0],
+  /// LSB 0.001.
+  Real equivalence_factor = Real(0);
+  /// Equivalent fuel rate of the chosen point: engine fuel plus s times the accumulator's power
+  /// over the fuel's heating value. EquivalentFuelRate: [0.0, 60.0] g/s, LSB 0.001.
+  Real equivalent_fuel_rate_g_s = Real(0);
+  /// E2E alive counter of ECU_ENERGY: +1 per transmission, 15 wraps to 0. EnergyAliveCounter: [0,
+  /// 15].
+  std::uint8_t alive_counter = 0;
+};
+
+/// Encodes one ECU_ENERGY into `frame` (ID, DLC 8, signals, alive counter, E2E CRC).
+/// Returns ok; not_finite for a NaN/inf value; out_of_range for a value (or counter) outside
+/// the DBC range or an undefined enum value. `frame` is untouched unless ok.
+/// Cost: 9 signal scalings and bit writes, 9 CRC table look-ups; no heap.
+template <typename Real>
+inline Status encode(const EcuEnergy<Real>& msg, Frame& frame) noexcept {
+  std::int64_t raw[9] = {};
+  Status status = Status::ok;
+  if (!is_energy_mode_value(static_cast<std::int64_t>(msg.energy_mode))) {
+    return Status::out_of_range;
+  }
+  status = integer_to_raw(static_cast<std::int64_t>(msg.energy_mode), 0, 7, raw[0]);
+  if (status != Status::ok) {
+    return status;
+  }
+  status = integer_to_raw(msg.flt_accum_timeout ? 1 : 0, 0, 1, raw[1]);
+  if (status != Status::ok) {
+    return status;
+  }
+  status = integer_to_raw(msg.flt_accum_crc ? 1 : 0, 0, 1, raw[2]);
+  if (status != Status::ok) {
+    return status;
+  }
+  status = integer_to_raw(msg.flt_accum_counter ? 1 : 0, 0, 1, raw[3]);
+  if (status != Status::ok) {
+    return status;
+  }
+  status = integer_to_raw(msg.flt_accum_dlc ? 1 : 0, 0, 1, raw[4]);
+  if (status != Status::ok) {
+    return status;
+  }
+  status = integer_to_raw(msg.flt_accum_range ? 1 : 0, 0, 1, raw[5]);
+  if (status != Status::ok) {
+    return status;
+  }
+  status = scale_to_raw<Real>(msg.equivalence_factor,
+      static_cast<Real>(0.001), static_cast<Real>(0.0), 0, 60000, raw[6]);
+  if (status != Status::ok) {
+    return status;
+  }
+  status = scale_to_raw<Real>(msg.equivalent_fuel_rate_g_s,
+      static_cast<Real>(0.001), static_cast<Real>(0.0), 0, 60000, raw[7]);
+  if (status != Status::ok) {
+    return status;
+  }
+  status = integer_to_raw(static_cast<std::int64_t>(msg.alive_counter), 0, 15, raw[8]);
+  if (status != Status::ok) {
+    return status;
+  }
+  Frame out{};
+  out.id = ids::kEcuEnergy;
+  out.dlc = 8;
+  put_bits_le(out.data, 12, 4, static_cast<std::uint64_t>(raw[0]));
+  put_bits_le(out.data, 16, 1, static_cast<std::uint64_t>(raw[1]));
+  put_bits_le(out.data, 17, 1, static_cast<std::uint64_t>(raw[2]));
+  put_bits_le(out.data, 18, 1, static_cast<std::uint64_t>(raw[3]));
+  put_bits_le(out.data, 19, 1, static_cast<std::uint64_t>(raw[4]));
+  put_bits_le(out.data, 20, 1, static_cast<std::uint64_t>(raw[5]));
+  put_bits_le(out.data, 24, 16, static_cast<std::uint64_t>(raw[6]));
+  put_bits_le(out.data, 40, 16, static_cast<std::uint64_t>(raw[7]));
+  put_bits_le(out.data, 8, 4, static_cast<std::uint64_t>(raw[8]));
+  // The counter was range-checked above, so protect() cannot fail here.
+  static_cast<void>(e2e::protect(out, data_ids::kEcuEnergy, static_cast<std::uint8_t>(raw[8])));
+  frame = out;
+  return Status::ok;
+}
+
+/// Decodes one ECU_ENERGY from `frame`. Returns wrong_id, wrong_dlc (not 8), crc_mismatch, or
+/// out_of_range (a raw value outside the DBC range or an undefined enum value); `msg` is
+/// untouched unless ok. The counter sequence is the caller's: see e2e::check().
+/// Cost: 9 CRC table look-ups, 9 bit reads and scalings; no heap.
+template <typename Real>
+inline Status decode(const Frame& frame, EcuEnergy<Real>& msg) noexcept {
+  if (frame.id != ids::kEcuEnergy) {
+    return Status::wrong_id;
+  }
+  if (frame.dlc != 8) {
+    return Status::wrong_dlc;
+  }
+  if (frame.data[kE2eCrcByte] != e2e::crc_of(frame, data_ids::kEcuEnergy)) {
+    return Status::crc_mismatch;
+  }
+  EcuEnergy<Real> out{};
+  {
+    const std::int64_t raw = static_cast<std::int64_t>(get_bits_le(frame.data, 12, 4));
+    if (!is_energy_mode_value(raw)) {
+      return Status::out_of_range;
+    }
+    out.energy_mode = static_cast<EnergyMode>(raw);
+  }
+  {
+    const std::int64_t raw = static_cast<std::int64_t>(get_bits_le(frame.data, 16, 1));
+    if (raw < 0 || raw > 1) {
+      return Status::out_of_range;
+    }
+    out.flt_accum_timeout = raw != 0;
+  }
+  {
+    const std::int64_t raw = static_cast<std::int64_t>(get_bits_le(frame.data, 17, 1));
+    if (raw < 0 || raw > 1) {
+      return Status::out_of_range;
+    }
+    out.flt_accum_crc = raw != 0;
+  }
+  {
+    const std::int64_t raw = static_cast<std::int64_t>(get_bits_le(frame.data, 18, 1));
+    if (raw < 0 || raw > 1) {
+      return Status::out_of_range;
+    }
+    out.flt_accum_counter = raw != 0;
+  }
+  {
+    const std::int64_t raw = static_cast<std::int64_t>(get_bits_le(frame.data, 19, 1));
+    if (raw < 0 || raw > 1) {
+      return Status::out_of_range;
+    }
+    out.flt_accum_dlc = raw != 0;
+  }
+  {
+    const std::int64_t raw = static_cast<std::int64_t>(get_bits_le(frame.data, 20, 1));
+    if (raw < 0 || raw > 1) {
+      return Status::out_of_range;
+    }
+    out.flt_accum_range = raw != 0;
+  }
+  {
+    const std::int64_t raw = static_cast<std::int64_t>(get_bits_le(frame.data, 24, 16));
+    if (raw < 0 || raw > 60000) {
+      return Status::out_of_range;
+    }
+    out.equivalence_factor = raw_to_scaled<Real>(
+        raw, static_cast<Real>(0.001), static_cast<Real>(0.0));
+  }
+  {
+    const std::int64_t raw = static_cast<std::int64_t>(get_bits_le(frame.data, 40, 16));
+    if (raw < 0 || raw > 60000) {
+      return Status::out_of_range;
+    }
+    out.equivalent_fuel_rate_g_s = raw_to_scaled<Real>(
+        raw, static_cast<Real>(0.001), static_cast<Real>(0.0));
+  }
+  {
+    const std::int64_t raw = static_cast<std::int64_t>(get_bits_le(frame.data, 8, 4));
+    if (raw < 0 || raw > 15) {
+      return Status::out_of_range;
+    }
+    out.alive_counter = static_cast<std::uint8_t>(raw);
+  }
+  msg = out;
+  return Status::ok;
+}
+
+/// Calls `visit(const SignalInfo&, const Field&)` for every signal of one ECU_ENERGY but the
+/// CRC, in DBC order with the alive counter last (for loggers, probes, plots).
+/// Returns nothing. Cost: one call per signal.
+template <typename Real, typename Visitor>
+constexpr void for_each_signal(const EcuEnergy<Real>& msg, Visitor&& visit) {
+  visit(signals::kEcuEnergyEnergyMode, msg.energy_mode);
+  visit(signals::kEcuEnergyFltAccumTimeout, msg.flt_accum_timeout);
+  visit(signals::kEcuEnergyFltAccumCrc, msg.flt_accum_crc);
+  visit(signals::kEcuEnergyFltAccumCounter, msg.flt_accum_counter);
+  visit(signals::kEcuEnergyFltAccumDlc, msg.flt_accum_dlc);
+  visit(signals::kEcuEnergyFltAccumRange, msg.flt_accum_range);
+  visit(signals::kEcuEnergyEquivalenceFactor, msg.equivalence_factor);
+  visit(signals::kEcuEnergyEquivalentFuelRate, msg.equivalent_fuel_rate_g_s);
+  visit(signals::kEcuEnergyEnergyAliveCounter, msg.alive_counter);
+}
+
+/// Calls `visit(const SignalInfo&, Field&)` for every signal of one ECU_ENERGY but the
+/// CRC, in DBC order with the alive counter last (for loggers, probes, plots).
+/// Returns nothing. Cost: one call per signal.
+template <typename Real, typename Visitor>
+constexpr void for_each_signal(EcuEnergy<Real>& msg, Visitor&& visit) {
+  visit(signals::kEcuEnergyEnergyMode, msg.energy_mode);
+  visit(signals::kEcuEnergyFltAccumTimeout, msg.flt_accum_timeout);
+  visit(signals::kEcuEnergyFltAccumCrc, msg.flt_accum_crc);
+  visit(signals::kEcuEnergyFltAccumCounter, msg.flt_accum_counter);
+  visit(signals::kEcuEnergyFltAccumDlc, msg.flt_accum_dlc);
+  visit(signals::kEcuEnergyFltAccumRange, msg.flt_accum_range);
+  visit(signals::kEcuEnergyEquivalenceFactor, msg.equivalence_factor);
+  visit(signals::kEcuEnergyEquivalentFuelRate, msg.equivalent_fuel_rate_g_s);
+  visit(signals::kEcuEnergyEnergyAliveCounter, msg.alive_counter);
+}
+
 /// ECU_STATUS (0x190, ECU, every 10 ms, E2E data ID 0x1202): Controller health and decision: state,
 /// per-input fault flags, why the hybrid path is off, predicted efficiencies.
 /// The CRC (StatCrc) is not a member: encode() computes it, decode() checks it.
@@ -1915,6 +2228,9 @@ constexpr Status visit_message_type(std::uint32_t id, Visitor&& visit) {
       return Status::ok;
     case ids::kPlantAccum:
       visit(PlantAccum<Real>{});
+      return Status::ok;
+    case ids::kEcuEnergy:
+      visit(EcuEnergy<Real>{});
       return Status::ok;
     case ids::kEcuStatus:
       visit(EcuStatus<Real>{});
