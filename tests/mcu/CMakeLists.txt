@@ -19,10 +19,12 @@ foreach(real float double)
   hhv_firmware_flags(${target})
 endforeach()
 
-# Unit tests of the runner's text layer (hex floats, numbers, frames, records) against glibc.
+# Unit tests of the runner's text layer (hex floats, numbers, frames, records, modes) against
+# glibc, and of the controller workload's lines (host platform: lines go to stdout).
 find_package(GTest REQUIRED)
 include(GoogleTest)
-add_executable(hhv_mcu_text_tests ${CMAKE_CURRENT_SOURCE_DIR}/test_runner_text.cpp)
+add_executable(hhv_mcu_text_tests ${CMAKE_CURRENT_SOURCE_DIR}/test_runner_text.cpp
+                                  ${CMAKE_CURRENT_SOURCE_DIR}/runner_platform_host.cpp)
 target_compile_features(hhv_mcu_text_tests PRIVATE cxx_std_17)
 target_include_directories(hhv_mcu_text_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(hhv_mcu_text_tests PRIVATE hhv::firmware GTest::gtest_main)

@@ -1,5 +1,6 @@
 // The vector runner's workload for `frame` and `step` records: the ECU controller
-// (hhv::control::Controller, default calibration) fed recorded frames, stepped at recorded times.
+// (hhv::control::Controller, default calibration, optionally in the accumulator mode) fed recorded
+// frames, stepped at recorded times.
 #pragma once
 #include <cstdint>
 
@@ -9,27 +10,69 @@
 
 namespace hhv::mcu {
 
-/// What one controller step did: the frames it sent and its outputs.
+/// What one controller step did: the frames it sent, its outputs and, in the accumulator mode,
+/// the energy management's decision and PLANT_ACCUM's supervision counters.
 template <typename Real>
 struct ControllerStep {
-  static constexpr int kMaxFrames = 4;  ///< the controller sends 2 per step; room for more
+  static constexpr int kMaxFrames = 4;  ///< the controller sends 2 or 3 per step; room for more
   hhv::can::Frame sent[kMaxFrames];
   int sent_count;
   hhv::control::Outputs<Real> outputs;
+  hhv::control::EnergyDecision<Real> energy;  ///< accumulator mode only
+  hhv::control::InputCounters accumulator;    ///< PLANT_ACCUM's counters, accumulator mode only
 };
 
 /// Owns one controller. `frame` records go to on_frame() and print
 /// `t_us rx ID#DATA result=<FrameResult>`; `step` records run step() (timed) and print each sent
-/// frame as `t_us tx ID#DATA`, then `t_us step state=… reason=… valid=0|1 command=… optimum=…
-/// predicted_overall_efficiency=… evaluations=N`. State: the controller (a few hundred bytes
-/// plus the model calibration) and a 4-frame transmit buffer; no heap.
+/// frame as `t_us tx ID#DATA`, in the accumulator mode then `t_us energy alpha_m=…
+/// equivalence_factor=… equivalent_fuel_g_s=… regenerating=0|1 accum_accepted=N accum_timeouts=N
+/// accum_crc_errors=N accum_counter_errors=N accum_dlc_errors=N accum_range_errors=N`, then
+/// `t_us step state=… reason=… valid=0|1 command=… optimum=… predicted_overall_efficiency=…
+/// evaluations=N`. State: the controller (a few hundred bytes plus the model calibration) and
+/// a 4-frame transmit buffer; no heap.
 template <typename Real>
 class ControllerWorkload {
  public:
   /// Builds the controller with the default calibration and this workload's transmit hook.
-  ControllerWorkload() noexcept
-      : controller_(hhv::control::ControllerCalibration<Real>{},
-                    hhv::control::PlatformHooks{this, &ControllerWorkload::transmit}) {}
+  ControllerWorkload() noexcept : controller_(calibration_for(mode_), hooks()) {}
+
+  /// Rebuilds the controller for `mode` (the default calibration, with accumulator.enabled in
+  /// ControllerMode::accumulator); everything it received or counted is forgotten. Call it
+  /// before the first frame. Costs one controller construction (a calibration copy, ≈ 10
+  /// flops) and a temporary Controller on the stack.
+  void set_mode(ControllerMode mode) noexcept {
+    mode_ = mode;
+    controller_ = hhv::control::Controller<Real>(calibration_for(mode), hooks());
+  }
+
+  /// The mode the controller was built for. Costs O(1).
+  ControllerMode mode() const noexcept { return mode_; }
+
+  /// Prints the calibration values of the accumulator mode as comment lines (`# calibration
+  /// GROUP name=value …`, values as exact hex floats), so a vector's generator can check its
+  /// copies of them. Costs three writes.
+  void print_accumulator_calibration(LineWriter& out) const noexcept {
+    const hhv::control::ControllerCalibration<Real>& c = controller_.calibration();
+    const hhv::control::AccumulatorCalibration<Real>& a = c.accumulator;
+    out.text("# calibration accumulator min_pressure_Pa=").real(a.min_pressure_Pa)
+        .text(" max_pressure_Pa=").real(a.max_pressure_Pa)
+        .text(" pressure_margin_Pa=").real(a.pressure_margin_Pa)
+        .text(" soc_target=").real(a.soc_target)
+        .text(" rate_limit_per_s=").real(a.rate_limit_per_s)
+        .text(" motor_max_speed_rad_s=").real(a.motor_max_speed_rad_s);
+    out.flush_out();
+    out.text("# calibration motor motor_volumetric_efficiency=").real(a.motor_volumetric_efficiency)
+        .text(" motor_torque_efficiency=").real(a.motor_torque_efficiency)
+        .text(" motor_max_displacement_m3_rad=").real(c.model.motor_max_displacement_m3_rad)
+        .text(" cvt_to_spur_ratio=").real(c.model.cvt_to_spur_ratio)
+        .text(" differential_ratio=").real(c.model.differential_ratio);
+    out.flush_out();
+    // PLANT_ACCUM is supervised in slot 0 of its own monitor, so slot 0's timeout applies.
+    out.text("# calibration controller step_period_s=").real(c.step_period_s)
+        .text(" degraded_ramp_per_s=").real(c.degraded_ramp_per_s)
+        .text(" accum_timeout_us=").integer(c.timeouts.timeout_us[0]);
+    out.flush_out();
+  }
 
   /// Whether the controller accepted its construction arguments. Costs O(1).
   hhv::control::ControllerStatus status() const noexcept { return controller_.status(); }
@@ -49,15 +92,35 @@ class ControllerWorkload {
     step_.sent_count = 0;
     controller_.step(record.t_us);
     step_.outputs = controller_.outputs();
+    if (mode_ == ControllerMode::accumulator) {
+      step_.energy = controller_.energy_decision();
+      step_.accumulator = controller_.accumulator_monitor().counters(hhv::control::InputId::sync);
+    }
     return step_;
   }
 
-  /// Prints the sent frames (whole lines) and starts the step's line on `out` (without its
-  /// end). Costs O(frames sent).
+  /// Prints the sent frames and, in the accumulator mode, the energy line (whole lines), then
+  /// starts the step's line on `out` (without its end). Costs O(frames sent).
   void print(const Record<Real>& record, const ControllerStep<Real>& s,
              LineWriter& out) const noexcept {
     for (int i = 0; i < s.sent_count; ++i) {
       out.integer(record.t_us).text(" tx ").frame(s.sent[i]);
+      out.flush_out();
+    }
+    if (mode_ == ControllerMode::accumulator) {
+      const hhv::control::EnergyDecision<Real>& e = s.energy;
+      const hhv::control::InputCounters& c = s.accumulator;
+      out.integer(record.t_us)
+          .text(" energy alpha_m=").real(e.alpha_m)
+          .text(" equivalence_factor=").real(e.equivalence_factor)
+          .text(" equivalent_fuel_g_s=").real(e.equivalent_fuel_g_s)
+          .text(" regenerating=").text(e.regenerating ? "1" : "0")
+          .text(" accum_accepted=").integer(c.accepted_frames)
+          .text(" accum_timeouts=").integer(c.timeouts)
+          .text(" accum_crc_errors=").integer(c.crc_errors)
+          .text(" accum_counter_errors=").integer(c.counter_errors)
+          .text(" accum_dlc_errors=").integer(c.dlc_errors)
+          .text(" accum_range_errors=").integer(c.range_errors);
       out.flush_out();
     }
     const hhv::control::Outputs<Real>& o = s.outputs;
@@ -85,6 +148,19 @@ class ControllerWorkload {
     return true;
   }
 
+  /// The default calibration, with the accumulator mode on for ControllerMode::accumulator.
+  static hhv::control::ControllerCalibration<Real> calibration_for(ControllerMode mode) noexcept {
+    hhv::control::ControllerCalibration<Real> cal{};
+    cal.accumulator.enabled = mode == ControllerMode::accumulator;
+    return cal;
+  }
+
+  /// This workload's transmit hook.
+  hhv::control::PlatformHooks hooks() noexcept {
+    return hhv::control::PlatformHooks{this, &ControllerWorkload::transmit};
+  }
+
+  ControllerMode mode_ = ControllerMode::standard;
   ControllerStep<Real> step_{};
   hhv::control::Controller<Real> controller_;
   std::uint32_t dropped_frames_ = 0;

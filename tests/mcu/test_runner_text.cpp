@@ -1,5 +1,6 @@
 // Host unit tests of the vector runner's text layer: hex-float printing against glibc's
-// printf("%a"), number parsing against strtod, CAN frame text and the record parser.
+// printf("%a"), number parsing against strtod, CAN frame text, the record and mode parser, and
+// the controller workload's lines in the default and the accumulator mode.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -11,7 +12,10 @@
 #include <string>
 
 #include "can_frame_text.hpp"
+#include "controller_workload.hpp"
 #include "hex_float_format.hpp"
+#include "hhv/can/messages.hpp"
+#include "line_writer.hpp"
 #include "real_parse.hpp"
 #include "vector_record.hpp"
 
@@ -150,6 +154,133 @@ TEST(VectorRecord, ParsesEachKindAndClassifiesErrors) {
   EXPECT_EQ(hhv::mcu::parse_line("1 frame 123", r), LineStatus::bad_frame);
   EXPECT_EQ(hhv::mcu::parse_line("1 step now", r), LineStatus::extra_text);
   EXPECT_EQ(r.t_us, 8U);  // failures left the last good record alone
+}
+
+TEST(VectorRecord, ParsesTheModeLineAndLeavesTheModeAloneOnErrors) {
+  using hhv::mcu::ControllerMode;
+  using hhv::mcu::LineStatus;
+  hhv::mcu::Record<float> r{};
+  ASSERT_EQ(hhv::mcu::parse_line("9 step", r), LineStatus::record);
+  ControllerMode mode = ControllerMode::standard;
+  EXPECT_EQ(hhv::mcu::parse_line(" mode\taccumulator \r", r, mode), LineStatus::mode);
+  EXPECT_EQ(mode, ControllerMode::accumulator);
+  EXPECT_EQ(hhv::mcu::parse_line("mode default", r, mode), LineStatus::mode);
+  EXPECT_EQ(mode, ControllerMode::standard);
+  mode = ControllerMode::accumulator;
+  EXPECT_EQ(hhv::mcu::parse_line("mode", r, mode), LineStatus::bad_mode);
+  EXPECT_EQ(hhv::mcu::parse_line("mode turbo", r, mode), LineStatus::bad_mode);
+  EXPECT_EQ(hhv::mcu::parse_line("mode accumulators", r, mode), LineStatus::bad_mode);
+  EXPECT_EQ(hhv::mcu::parse_line("mode accumulator now", r, mode), LineStatus::extra_text);
+  EXPECT_EQ(hhv::mcu::parse_line("modes accumulator", r, mode), LineStatus::bad_time);
+  EXPECT_EQ(hhv::mcu::parse_line("1 mode accumulator", r, mode), LineStatus::bad_kind);
+  EXPECT_EQ(mode, ControllerMode::accumulator);  // failures left the mode alone
+  EXPECT_EQ(r.t_us, 9U);                         // ... and the record
+  // The two-argument parser reads a mode line too, and drops its value.
+  EXPECT_EQ(hhv::mcu::parse_line("mode default", r), LineStatus::mode);
+  EXPECT_STREQ(hhv::mcu::to_string(ControllerMode::accumulator), "accumulator");
+  EXPECT_STREQ(hhv::mcu::to_string(ControllerMode::standard), "default");
+  EXPECT_NE(std::string(hhv::mcu::describe(LineStatus::bad_mode)).find("'mode accumulator'"),
+            std::string::npos);
+}
+
+/// A PLANT_ACCUM frame from the generated codec (E2E-protected), or one with DLC 0 if the
+/// codec refused the values.
+hhv::can::Frame plant_accum_frame(float pressure_bar, float soc, std::uint8_t counter) {
+  hhv::can::PlantAccum<float> m{};
+  m.accum_pressure_bar = pressure_bar;
+  m.accum_soc = soc;
+  m.alive_counter = counter;
+  hhv::can::Frame f{};
+  EXPECT_EQ(hhv::can::encode(m, f), hhv::can::Status::ok);
+  return f;
+}
+
+/// Feeds `frames` at 1 ms intervals to `w`, then steps it at `step_us`; returns what it printed.
+std::string frames_then_step(hhv::mcu::ControllerWorkload<float>& w,
+                             const hhv::can::Frame* frames, int count, std::uint64_t step_us) {
+  hhv::mcu::LineWriter out;
+  testing::internal::CaptureStdout();
+  for (int i = 0; i < count; ++i) {
+    hhv::mcu::Record<float> r{};
+    r.kind = hhv::mcu::RecordKind::frame;
+    r.t_us = 1000U * static_cast<std::uint64_t>(i);
+    r.frame = frames[i];
+    w.on_frame(r, out);
+  }
+  hhv::mcu::Record<float> step{};
+  step.kind = hhv::mcu::RecordKind::step;
+  step.t_us = step_us;
+  w.print(step, w.evaluate(step), out);
+  out.flush_out();
+  std::fflush(stdout);
+  return testing::internal::GetCapturedStdout();
+}
+
+std::size_t count_of(const std::string& text, const std::string& what) {
+  std::size_t n = 0;
+  for (std::size_t at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) {
+    ++n;
+  }
+  return n;
+}
+
+// Static: the workload's transmit hook points at it, so it must not move.
+hhv::mcu::ControllerWorkload<float> g_workload;
+
+TEST(ControllerWorkload, DefaultModeIgnoresPlantAccumAndPrintsNoEnergyLine) {
+  g_workload.set_mode(hhv::mcu::ControllerMode::standard);
+  EXPECT_EQ(g_workload.mode(), hhv::mcu::ControllerMode::standard);
+  const hhv::can::Frame frames[] = {plant_accum_frame(200.0f, 0.4f, 0)};
+  const std::string text = frames_then_step(g_workload, frames, 1, 2500);
+  EXPECT_NE(text.find("0 rx 140#"), std::string::npos) << text;
+  EXPECT_NE(text.find("result=ignored"), std::string::npos) << text;
+  EXPECT_EQ(text.find(" energy "), std::string::npos) << text;
+  EXPECT_EQ(count_of(text, "2500 step state="), 1U) << text;
+}
+
+TEST(ControllerWorkload, AccumulatorModeSupervisesPlantAccumAndPrintsItsCounters) {
+  g_workload.set_mode(hhv::mcu::ControllerMode::accumulator);
+  EXPECT_EQ(g_workload.mode(), hhv::mcu::ControllerMode::accumulator);
+  hhv::can::Frame bad = plant_accum_frame(200.0f, 0.4f, 1);
+  bad.data[0] = static_cast<std::uint8_t>(bad.data[0] ^ 0xFFU);
+  const hhv::can::Frame frames[] = {plant_accum_frame(200.0f, 0.4f, 0), bad};
+  const std::string text = frames_then_step(g_workload, frames, 2, 2500);
+  EXPECT_NE(text.find("0 rx 140#"), std::string::npos) << text;
+  EXPECT_NE(text.find("result=accepted"), std::string::npos) << text;
+  EXPECT_NE(text.find("1000 rx 140#"), std::string::npos) << text;
+  EXPECT_NE(text.find("result=crc_mismatch"), std::string::npos) << text;
+  const std::size_t energy = text.find("2500 energy alpha_m=");
+  ASSERT_NE(energy, std::string::npos) << text;
+  EXPECT_LT(energy, text.find("2500 step state=")) << "the energy line comes before the step line";
+  for (const char* field : {" equivalence_factor=", " equivalent_fuel_g_s=", " regenerating=0",
+                            " accum_accepted=1", " accum_timeouts=0", " accum_crc_errors=1",
+                            " accum_counter_errors=0", " accum_dlc_errors=0",
+                            " accum_range_errors=0"}) {
+    EXPECT_NE(text.find(field, energy), std::string::npos) << field << " in " << text;
+  }
+  // No PLANT_ACCUM for 100 ms (> the 30 ms timeout): the monitor counts one timeout.
+  const std::string later = frames_then_step(g_workload, nullptr, 0, 102500);
+  EXPECT_NE(later.find(" accum_timeouts=1"), std::string::npos) << later;
+  // Switching back forgets the accumulator mode's counters and lines.
+  g_workload.set_mode(hhv::mcu::ControllerMode::standard);
+  EXPECT_EQ(frames_then_step(g_workload, nullptr, 0, 2500).find(" energy "), std::string::npos);
+}
+
+TEST(ControllerWorkload, PrintsTheAccumulatorCalibrationAsCommentLines) {
+  g_workload.set_mode(hhv::mcu::ControllerMode::accumulator);
+  hhv::mcu::LineWriter out;
+  testing::internal::CaptureStdout();
+  g_workload.print_accumulator_calibration(out);
+  std::fflush(stdout);
+  const std::string text = testing::internal::GetCapturedStdout();
+  const hhv::control::ControllerCalibration<float> defaults{};
+  char expected[64];
+  hhv::mcu::format_hex_float(defaults.accumulator.max_pressure_Pa, expected);
+  EXPECT_NE(text.find(std::string("max_pressure_Pa=") + expected), std::string::npos) << text;
+  EXPECT_EQ(count_of(text, "# calibration "), 3U) << text;
+  EXPECT_EQ(count_of(text, "\n"), 3U) << text;
+  EXPECT_NE(text.find(" accum_timeout_us=" + std::to_string(defaults.timeouts.timeout_us[0])),
+            std::string::npos) << text;
 }
 
 }  // namespace

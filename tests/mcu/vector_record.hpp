@@ -1,6 +1,6 @@
 // One line of a recorded input vector (docs/mcu.md, "Vector format") and its parser:
 // `t_us eval v a alpha_m`, `t_us optimise v a`, `t_us frame ID#DATA`, `t_us step`, after a
-// `hhv-vector 1` header.
+// `hhv-vector 1` header and an optional `mode default|accumulator` line.
 #pragma once
 #include <cstdint>
 
@@ -18,6 +18,18 @@ enum class RecordKind : std::uint8_t {
   step,   ///< run one controller step
 };
 
+/// Which controller calibration the vector's `frame` and `step` records run against, set by an
+/// optional `mode` line between the header and the first record (default: `standard`).
+enum class ControllerMode : std::uint8_t {
+  standard,     ///< `mode default`: ControllerCalibration's defaults, the accumulator off
+  accumulator,  ///< `mode accumulator`: the defaults with accumulator.enabled (PLANT_ACCUM, ECMS)
+};
+
+/// Name of a mode as the `mode` line spells it. Returns a static string. Costs O(1).
+constexpr const char* to_string(ControllerMode mode) noexcept {
+  return mode == ControllerMode::accumulator ? "accumulator" : "default";
+}
+
 /// One parsed vector line. Only the fields of its `kind` are meaningful.
 template <typename Real>
 struct Record {
@@ -34,6 +46,8 @@ enum class LineStatus : std::uint8_t {
   record,       ///< a record was stored
   ignorable,    ///< blank line or '#' comment
   header,       ///< the "hhv-vector 1" header line
+  mode,         ///< a "mode default" or "mode accumulator" line (the mode was stored)
+  bad_mode,     ///< "mode" followed by anything else
   bad_header,   ///< "hhv-vector" with a version this runner does not read
   bad_time,     ///< no decimal microsecond time stamp at the start, or it overflows 64 bits
   bad_kind,     ///< the word after the time is not eval, optimise, frame or step
@@ -47,6 +61,7 @@ enum class LineStatus : std::uint8_t {
 constexpr const char* describe(LineStatus status) noexcept {
   switch (status) {
     case LineStatus::bad_header: return "unsupported vector version (this runner reads 'hhv-vector 1')";
+    case LineStatus::bad_mode: return "unknown controller mode (this runner knows 'mode default' and 'mode accumulator')";
     case LineStatus::bad_time: return "expected a time stamp in whole microseconds first";
     case LineStatus::bad_kind: return "expected 'eval', 'optimise', 'frame' or 'step' after the time stamp";
     case LineStatus::bad_number: return "'eval' needs three numbers (speed m/s, acceleration m/s^2, motor displacement ratio), 'optimise' the first two";
@@ -81,9 +96,10 @@ inline const char* match_field(const char* text, const char* word) noexcept {
 }  // namespace detail
 
 /// Parses one NUL-terminated line (without its '\n'). Fills `out` when it returns
-/// LineStatus::record and leaves it alone otherwise. Costs O(length of the line).
+/// LineStatus::record and `mode` when it returns LineStatus::mode, and leaves both alone
+/// otherwise. Costs O(length of the line).
 template <typename Real>
-LineStatus parse_line(const char* line, Record<Real>& out) noexcept {
+LineStatus parse_line(const char* line, Record<Real>& out, ControllerMode& mode) noexcept {
   using detail::at_field_end;
   using detail::match_field;
   using detail::skip_blanks;
@@ -94,6 +110,19 @@ LineStatus parse_line(const char* line, Record<Real>& out) noexcept {
     const char* end = match_field(q, "1");
     if (end == nullptr) return LineStatus::bad_header;
     return *skip_blanks(end) == '\0' ? LineStatus::header : LineStatus::extra_text;
+  }
+  if (const char* q = match_field(p, "mode"); q != nullptr) {
+    q = skip_blanks(q);
+    ControllerMode parsed = ControllerMode::standard;
+    const char* end = match_field(q, "default");
+    if (end == nullptr) {
+      end = match_field(q, "accumulator");
+      parsed = ControllerMode::accumulator;
+    }
+    if (end == nullptr) return LineStatus::bad_mode;
+    if (*skip_blanks(end) != '\0') return LineStatus::extra_text;
+    mode = parsed;
+    return LineStatus::mode;
   }
 
   Record<Real> record{};
@@ -139,6 +168,14 @@ LineStatus parse_line(const char* line, Record<Real>& out) noexcept {
   if (*skip_blanks(p) != '\0') return LineStatus::extra_text;
   out = record;
   return LineStatus::record;
+}
+
+/// parse_line for callers that read no `mode` line: a mode line parses (LineStatus::mode) but
+/// its value is dropped. Costs O(length of the line).
+template <typename Real>
+LineStatus parse_line(const char* line, Record<Real>& out) noexcept {
+  ControllerMode ignored = ControllerMode::standard;
+  return parse_line(line, out, ignored);
 }
 
 }  // namespace hhv::mcu

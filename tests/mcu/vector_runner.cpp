@@ -2,6 +2,7 @@
 // library and prints one line per record. One source, built for the MCU image and the host.
 //
 // Usage: hhv_vector_runner VECTOR [--cycles]
+// A `mode accumulator` line after the header builds the controller in the accumulator mode.
 // Real is HHV_RUNNER_REAL (float on the MCU and in build/bin/hhv_vector_runner, double in
 // build/bin/hhv_vector_runner_double). Exit status: 0 done, 2 bad usage or bad vector,
 // 3 output lost (the host did not take every line written); the MCU image's start-up adds
@@ -30,6 +31,7 @@ using hhv::mcu::LineReader;
 using hhv::mcu::LineStatus;
 using hhv::mcu::LineWriter;
 using hhv::mcu::ReadStatus;
+using hhv::mcu::ControllerMode;
 using hhv::mcu::Record;
 using hhv::mcu::RecordKind;
 namespace platform = hhv::mcu::platform;
@@ -112,7 +114,7 @@ int run_record(const Record<Real>& record, const char* path, unsigned long line)
     case RecordKind::step:
       if (r.controller.status() == hhv::control::ControllerStatus::bad_calibration) {
         return fail(path, line, "the controller refused its default calibration",
-                    "see hhv::control::invalid_calibration_field");
+                    "see hhv::control::invalid_calibration_field (docs/mcu.md, 'mode' line)");
       }
       run_timed(r.controller, record);
       ++r.counters.step_records;
@@ -148,6 +150,8 @@ int main(int argc, char** argv) {
   r.out.flush_out();
 
   bool header_seen = false;
+  bool mode_seen = false;
+  bool record_seen = false;
   std::uint64_t last_t_us = 0;
   for (;;) {  // one iteration per line; bounded by the file
     const ReadStatus read = r.reader.next();
@@ -160,11 +164,29 @@ int main(int argc, char** argv) {
       return fail(path, line, "line longer than 255 characters", "split or shorten it");
     }
     Record<Real> record{};
-    const LineStatus status = hhv::mcu::parse_line(r.reader.line(), record);
+    ControllerMode mode = ControllerMode::standard;
+    const LineStatus status = hhv::mcu::parse_line(r.reader.line(), record, mode);
     if (status == LineStatus::ignorable) continue;
     if (status == LineStatus::header) {
       if (header_seen) return fail(path, line, "second 'hhv-vector' header", "keep one, first");
       header_seen = true;
+      continue;
+    }
+    if (status == LineStatus::mode) {
+      if (!header_seen) {
+        return fail(path, line, "'mode' line before the 'hhv-vector 1' header",
+                    "start the file with the line 'hhv-vector 1', then the 'mode' line");
+      }
+      if (mode_seen) return fail(path, line, "second 'mode' line", "keep one");
+      if (record_seen) {
+        return fail(path, line, "'mode' line after the first record",
+                    "move it right after the 'hhv-vector 1' header");
+      }
+      mode_seen = true;
+      r.controller.set_mode(mode);
+      r.out.text("# mode ").text(hhv::mcu::to_string(mode));
+      r.out.flush_out();
+      if (mode == ControllerMode::accumulator) r.controller.print_accumulator_calibration(r.out);
       continue;
     }
     if (status != LineStatus::record) {
@@ -178,6 +200,7 @@ int main(int argc, char** argv) {
       return fail(path, line, "time stamp goes backwards", "sort the records by time");
     }
     last_t_us = record.t_us;
+    record_seen = true;
     if (const int failed = run_record(record, path, line); failed != 0) return failed;
   }
   platform::close_vector();
