@@ -7,6 +7,7 @@
 
 #include "apps/hhv/commands.hpp"
 #include "apps/hhv/loop_cli.hpp"
+#include "apps/hhv/loop_options.hpp"
 #include "can/socketcan_bus.hpp"
 #include "sim/closed_loop.hpp"
 #include "sim/results.hpp"
@@ -14,13 +15,11 @@
 namespace hhv::app {
 namespace {
 
-struct EcuOptions {
+/// The values of `hhv ecu`'s options: those every loop command has, the bus, the controller,
+/// the idle timeout, the hook.
+struct EcuOptions : NodeCli {
   std::string bus;
   std::string controller = "optimal";
-  std::string mode = "lockstep";
-  std::string trace;
-  bool json = false;
-  bool accumulator = false;
   double idle_timeout_s = 10.0;
   double silent_after_s = -1.0;
 };
@@ -31,22 +30,19 @@ Command add_ecu_command(CLI::App& app) {
   auto opt = std::make_shared<EcuOptions>();
   CLI::App* sub = app.add_subcommand(
       "ecu", "HIL: the controller alone on a SocketCAN bus (answers `hhv plant`)");
-  sub->add_option("--bus", opt->bus, "SocketCAN interface, e.g. vcan0")->required();
+  add_socketcan_bus_option(*sub, opt->bus);
   sub->add_option("--controller", opt->controller, "optimal or thesis")
       ->check(CLI::IsMember({"optimal", "thesis"}))
       ->capture_default_str();
-  sub->add_option("--mode", opt->mode,
-                  "lockstep: step on each PLANT_SYNC; realtime: step on its own 10 ms clock")
-      ->check(CLI::IsMember({"lockstep", "realtime"}))
-      ->capture_default_str();
+  add_mode_option(*sub, opt->mode,
+                  "lockstep: step on each PLANT_SYNC; realtime: step on its own 10 ms clock");
   sub->add_option("--idle-timeout-s", opt->idle_timeout_s,
                   "Stop when no frame arrived for this long")
       ->check(finite_between(0.0, 86400.0))  // at most a day
       ->capture_default_str();
-  sub->add_option("--trace", opt->trace, "Write every frame sent and received to a candump log");
-  sub->add_flag("--json", opt->json, "Print the result as one JSON object");
-  sub->add_flag("--accumulator", opt->accumulator,
-                "Hydraulic accumulator and regenerative braking (docs/accumulator.md); off by default");
+  add_trace_option(*sub, opt->trace, "Write every frame sent and received to a candump log");
+  add_json_flag(*sub, opt->json);
+  add_accumulator_flag(*sub, opt->accumulator);
   // Test hook: stop answering from this simulation time on (a controller that goes silent).
   sub->add_option("--silent-after-s", opt->silent_after_s)->group("");
   return {sub, [opt]() {

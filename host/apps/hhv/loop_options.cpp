@@ -1,0 +1,87 @@
+// The command-line options that `hhv run`, `hhv plant` and `hhv ecu` have in common, each
+// registered here once, and their values turned into the loop's options (loop_options.hpp).
+#include "apps/hhv/loop_options.hpp"
+
+#include <chrono>
+#include <cstdint>
+#include <iostream>
+
+#include "apps/hhv/loop_cli.hpp"
+#include "sim/results.hpp"
+#include "sim/stop_signal.hpp"
+
+namespace hhv::app {
+
+CLI::Option* add_cycle_option(CLI::App& sub, std::string& cycle) {
+  return sub
+      .add_option("--cycle", cycle,
+                  "Built-in cycle name (ECE15) or an EPA schedule file (seconds<TAB>mph)")
+      ->capture_default_str();
+}
+
+CLI::Option* add_socketcan_bus_option(CLI::App& sub, std::string& bus) {
+  return sub.add_option("--bus", bus, "SocketCAN interface, e.g. vcan0")->required();
+}
+
+CLI::Option* add_mode_option(CLI::App& sub, std::string& mode, const std::string& help) {
+  return sub.add_option("--mode", mode, help)
+      ->check(CLI::IsMember({"lockstep", "realtime"}))
+      ->capture_default_str();
+}
+
+CLI::Option* add_ecu_timeout_option(CLI::App& sub, double& ecu_timeout_ms, const std::string& help) {
+  return sub.add_option("--ecu-timeout-ms", ecu_timeout_ms, help)
+      ->check(finite_between(0.0, 3.6e6))  // at most an hour
+      ->capture_default_str();
+}
+
+CLI::Option* add_trace_option(CLI::App& sub, std::string& trace, const std::string& help) {
+  return sub.add_option("--trace", trace, help);
+}
+
+CLI::Option* add_json_flag(CLI::App& sub, bool& json) {
+  return sub.add_flag("--json", json, "Print the result as one JSON object");
+}
+
+CLI::Option* add_accumulator_flag(CLI::App& sub, bool& accumulator) {
+  return sub.add_flag(
+      "--accumulator", accumulator,
+      "Hydraulic accumulator and regenerative braking (docs/accumulator.md); off by default");
+}
+
+void add_plant_side_outputs(CLI::App& sub, PlantSideCli& cli, const PlantSideHelp& help) {
+  add_trace_option(sub, cli.trace, help.trace);
+  sub.add_option("--csv", cli.csv, "Write one row per control step to this CSV file");
+  add_json_flag(sub, cli.json);
+  sub.add_flag("--no-baseline", cli.no_baseline, help.no_baseline);
+  sub.add_flag("--no-progress", cli.no_progress, "No progress line on the terminal");
+  add_accumulator_flag(sub, cli.accumulator);
+}
+
+sim::LoopOptions loop_options_from(const PlantSideCli& cli, sim::ControllerMode controller) {
+  sim::LoopOptions options;
+  options.mode = parse_mode(cli.mode);
+  options.controller = controller;
+  options.trace_path = cli.trace;
+  options.csv_path = cli.csv;
+  options.run_baseline = !cli.no_baseline;
+  options.progress = !cli.no_progress;
+  options.plant.accumulator.enabled = cli.accumulator;
+  options.ecu_timeout =
+      std::chrono::microseconds(static_cast<std::int64_t>(cli.ecu_timeout_ms * 1000.0));
+  return options;
+}
+
+int print_loop_result(const sim::LoopResult& result, bool json, const std::string& command) {
+  if (json) {
+    std::cout << sim::to_json(result).dump(2) << '\n';
+  } else {
+    std::string text = sim::to_text(result);
+    const std::string from = "hhv run:";
+    if (command != from && text.rfind(from, 0) == 0) text.replace(0, from.size(), command);
+    std::cout << text;
+  }
+  return result.interrupted ? interrupted_status(sim::StopSignal::signal_number()) : 0;
+}
+
+}  // namespace hhv::app

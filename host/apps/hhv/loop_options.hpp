@@ -1,0 +1,72 @@
+// The command-line options that `hhv run`, `hhv plant` and `hhv ecu` have in common, each
+// registered here once (name, check, default, help), and their values turned into the loop's options.
+#pragma once
+#include <string>
+
+#include <CLI/CLI.hpp>
+
+#include "sim/closed_loop.hpp"
+
+namespace hhv::app {
+
+/// The values of the options every loop command has, with their defaults.
+struct NodeCli {
+  std::string mode = "lockstep";  ///< --mode: lockstep or realtime
+  std::string trace;              ///< --trace: candump log path, "" = none
+  bool json = false;              ///< --json
+  bool accumulator = false;       ///< --accumulator
+};
+
+/// The values of the options of the plant side (`hhv run`, `hhv plant`), with their defaults.
+struct PlantSideCli : NodeCli {
+  std::string cycle = "ECE15";  ///< --cycle: built-in name or EPA schedule file
+  std::string csv;              ///< --csv: per-step CSV path, "" = none
+  bool no_baseline = false;     ///< --no-baseline
+  bool no_progress = false;     ///< --no-progress
+  double ecu_timeout_ms = 100.0;  ///< --ecu-timeout-ms
+};
+
+/// The help lines in which the plant-side commands differ.
+struct PlantSideHelp {
+  const char* trace;        ///< of --trace
+  const char* no_baseline;  ///< of --no-baseline
+};
+
+/// Registers --cycle on `sub`, stored in `cycle`. Returns the option; costs one allocation.
+CLI::Option* add_cycle_option(CLI::App& sub, std::string& cycle);
+
+/// Registers the required --bus of a command that needs a SocketCAN interface (`hhv plant`,
+/// `hhv ecu`). Returns the option; costs one allocation.
+CLI::Option* add_socketcan_bus_option(CLI::App& sub, std::string& bus);
+
+/// Registers --mode (lockstep or realtime) with the help line `help`. Returns the option; costs
+/// one allocation.
+CLI::Option* add_mode_option(CLI::App& sub, std::string& mode, const std::string& help);
+
+/// Registers --ecu-timeout-ms (finite, in (0, 1 h]) with the help line `help`. Returns the option;
+/// costs one allocation.
+CLI::Option* add_ecu_timeout_option(CLI::App& sub, double& ecu_timeout_ms, const std::string& help);
+
+/// Registers --trace with the help line `help`. Returns the option; costs one allocation.
+CLI::Option* add_trace_option(CLI::App& sub, std::string& trace, const std::string& help);
+
+/// Registers --json. Returns the option; costs one allocation.
+CLI::Option* add_json_flag(CLI::App& sub, bool& json);
+
+/// Registers --accumulator. Returns the option; costs one allocation.
+CLI::Option* add_accumulator_flag(CLI::App& sub, bool& accumulator);
+
+/// Registers, in this order, --trace, --csv, --json, --no-baseline, --no-progress and
+/// --accumulator of a plant-side command into `cli`. Returns nothing; costs six allocations.
+void add_plant_side_outputs(CLI::App& sub, PlantSideCli& cli, const PlantSideHelp& help);
+
+/// The loop's options from the plant side's values and the controller mode: mode, trace and CSV
+/// paths, baseline, progress, accumulator, ECU timeout. Returns them; costs O(1).
+sim::LoopOptions loop_options_from(const PlantSideCli& cli, sim::ControllerMode controller);
+
+/// Prints `result` as JSON (`json`) or as the summary, whose first word `hhv run:` becomes
+/// `command` (e.g. "hhv plant:"). Returns the exit status: 0, or 128 + the signal number when
+/// a signal stopped the run. Costs O(size of the result).
+int print_loop_result(const sim::LoopResult& result, bool json, const std::string& command);
+
+}  // namespace hhv::app
