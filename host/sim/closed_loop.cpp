@@ -3,9 +3,11 @@
 #include "sim/closed_loop.hpp"
 
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <ctime>
 #include <memory>
+#include <optional>
 #include <vector>
 
 #include "can/candump_log.hpp"
@@ -81,6 +83,42 @@ void plant_take(plant::Plant& plant, const can::ReceivedFrame& received, bool& e
   }
 }
 
+// The conventional vehicle's run: the plant alone on `cycle`, no controller, no bus. Stops
+// after the current step once `stop` is set (nullptr: never stops).
+struct BaselineRun {
+  plant::PlantSummary summary{};
+  bool interrupted = false;
+  double stopped_at_s = 0.0;  // simulation time reached when stopped
+};
+
+BaselineRun run_conventional(const Cycle& cycle, plant::PlantCalibration calibration,
+                             const volatile bool* stop, bool show_progress) {
+  calibration.expect_controller = false;
+  plant::Plant plant(calibration, cycle);
+  BaselineRun run;
+  Progress progress("hhv baseline (controller off) " + cycle.name, cycle.duration_s(),
+                    show_progress);
+  std::vector<can::Frame> frames;
+  frames.reserve(16);
+  while (!plant.finished()) {
+    if (stop != nullptr && *stop) {
+      run.interrupted = true;
+      run.stopped_at_s = static_cast<double>(plant.now_us()) * 1e-6;
+      break;
+    }
+    frames.clear();
+    plant.emit_frames(frames);  // same sensor path as on the bus; nobody listens
+    plant.advance();
+    progress.update(plant.last_record().time_s);
+  }
+  run.summary = plant.summary();
+  return run;
+}
+
+const char* signal_name(int signal_number) {
+  return signal_number == SIGINT ? "SIGINT" : signal_number == SIGTERM ? "SIGTERM" : "a signal";
+}
+
 LoopResult run_loop(const Cycle& cycle, const LoopOptions& options, LoopSetup setup) {
   LoopResult result;
   result.cycle = cycle.name;
@@ -124,9 +162,10 @@ LoopResult run_loop(const Cycle& cycle, const LoopOptions& options, LoopSetup se
   bool ecu_lost = false;
   bool error_reported = false;
 
-  StopSignal stop_guard;
-  Progress progress("hhv " + std::string(to_string(options.mode)) + " " + cycle.name,
-                    cycle.duration_s(), options.progress);
+  StopSignal stop_guard;  // also over the baseline run
+  std::optional<Progress> progress;
+  progress.emplace("hhv " + std::string(to_string(options.mode)) + " " + cycle.name,
+                   cycle.duration_s(), options.progress);
   PeriodicTimer timer{std::chrono::microseconds(static_cast<std::int64_t>(period_us))};
   std::vector<can::Frame> frames;
   frames.reserve(16);
@@ -222,8 +261,9 @@ LoopResult run_loop(const Cycle& cycle, const LoopOptions& options, LoopSetup se
     const plant::StepRecord& record = plant.last_record();
     if (record.motor_actual > 0.0) ++result.cvt_active_steps;
     if (csv) csv->write(record, ecu ? &ecu->controller().outputs() : nullptr);
-    progress.update(record.time_s);
+    progress->update(record.time_s);
   }
+  progress.reset();  // erased before the baseline's line or the stop notice
   result.wall_s = seconds_since(start);
   result.cpu_s = process_cpu_s() - cpu_start;
   result.plant = plant.summary();
@@ -238,12 +278,32 @@ LoopResult run_loop(const Cycle& cycle, const LoopOptions& options, LoopSetup se
     result.ecu = ecu->report();
     result.frames.e2e_errors += ecu->report().e2e_errors;
   }
-  if (options.run_baseline) {
+  // A stop ends the process's work: no baseline after a stopped run, none kept from a stopped
+  // baseline (its figures would be of part of the cycle); the caller exits 128 + signal.
+  if (result.interrupted) {
+    std::fprintf(stderr,
+                 "hhv: stopped by %s at t = %.2f s of %.2f s: the summary is of the part run, "
+                 "without the baseline\n",
+                 signal_name(StopSignal::signal_number()),
+                 static_cast<double>(plant.now_us()) * 1e-6, cycle.duration_s());
+  } else if (options.run_baseline) {
     const auto baseline_start = Clock::now();
     plant::PlantCalibration conventional = options.plant;
     conventional.accumulator.enabled = false;  // the baseline is the conventional vehicle
-    result.baseline = run_baseline(cycle, conventional);
+    const BaselineRun baseline =
+        run_conventional(cycle, conventional, StopSignal::flag(), options.progress);
     result.baseline_wall_s = seconds_since(baseline_start);
+    if (baseline.interrupted) {
+      result.interrupted = true;
+      std::fprintf(stderr,
+                   "hhv: stopped by %s at t = %.2f s of %.2f s of the baseline run (controller "
+                   "off): the summary is of the whole hybrid run, without the baseline "
+                   "(--no-baseline skips it)\n",
+                   signal_name(StopSignal::signal_number()), baseline.stopped_at_s,
+                   cycle.duration_s());
+    } else {
+      result.baseline = baseline.summary;
+    }
   }
   return result;
 }
@@ -270,24 +330,15 @@ control::ControllerCalibration<double> with_accumulator(control::ControllerCalib
   a.enabled = true;
   a.min_pressure_Pa = plant.min_pressure_Pa;  // the plant's sizing: one source of truth
   a.max_pressure_Pa = plant.max_pressure_Pa;
-  a.motor_volumetric_efficiency = plant.motor_volumetric_efficiency;
-  a.motor_torque_efficiency = plant.motor_torque_efficiency;
+  a.motor = plant.motor;
   a.motor_max_speed_rad_s = plant::CvtLimitParams{}.motor_max_speed_rad_s;
   a.idle_fuel_rate_g_s = plant::EngineParams{}.idle_fuel_rate_g_s;
+  a.restart_fuel_g = plant::EngineParams{}.restart_fuel_idle_s * a.idle_fuel_rate_g_s;
   return cal;
 }
 
 plant::PlantSummary run_baseline(const Cycle& cycle, plant::PlantCalibration calibration) {
-  calibration.expect_controller = false;
-  plant::Plant plant(calibration, cycle);
-  std::vector<can::Frame> frames;
-  frames.reserve(16);
-  while (!plant.finished()) {
-    frames.clear();
-    plant.emit_frames(frames);  // same sensor path as on the bus; nobody listens
-    plant.advance();
-  }
-  return plant.summary();
+  return run_conventional(cycle, calibration, nullptr, false).summary;
 }
 
 LoopResult run_on_loopback(const Cycle& cycle, const LoopOptions& options) {
