@@ -2,11 +2,17 @@
 # Instructions per controller step of the Cortex-M4F image under QEMU -icount shift=0: median,
 # 99th percentile and worst case, over a lockstep run of a whole drive cycle (MCU harness).
 """Usage: bench/mcu_step_cost.py [--cycle FILE] [--seconds N] [--image ELF] [--keep DIR]
+                                [--mode default|accumulator|both]
 
 Writes a controller vector with tests/mcu/make_vector.py's controller_records (10 ms lockstep
 frames + one `step` per 10 ms), runs build-m4f/bin/hhv_vector_runner.elf under
 `qemu-system-arm -M mps2-an386 -icount shift=0` with --cycles, and prints one JSON line per
 group (all steps; steps that ran the optimiser) with instructions = SysTick ticks × 40.
+With --mode accumulator or both (the default), the same cycle again in the accumulator mode
+(accumulator_cycle_records: PLANT_ACCUM each step from SOC 0.5, `mode accumulator`), and
+make_vector's accumulator scenario (every branch of the energy management, its faults): groups
+named "accumulator mode, CYCLE: …" and "accumulator mode, scenario: …" (all steps; steps that
+ran the optimiser, whose command the energy management then replaces).
 """
 import argparse
 import json
@@ -38,6 +44,33 @@ def summary(name, values):
             "mean_instructions": round(statistics.fmean(values) * INSTRUCTIONS_PER_TICK)}
 
 
+def run_image(image, vector, out):
+    """Runs the image on `vector` with --cycles under -icount shift=0, output to `out`."""
+    cmd = ["qemu-system-arm", "-M", "mps2-an386", "-cpu", "cortex-m4", "-nographic",
+           "-serial", "null", "-monitor", "none", "-icount", "shift=0",
+           "-semihosting-config", "enable=on,target=native", "-kernel", image,
+           "-append", f"{vector} --cycles"]
+    with open(out, "w", encoding="ascii") as f:
+        run = subprocess.run(cmd, stdout=f, stderr=subprocess.PIPE, text=True, timeout=1800)
+    if run.returncode != 0:
+        fail(f"qemu exit {run.returncode}: {(run.stderr.strip().splitlines() or [''])[-1]}")
+
+
+def step_ticks(out):
+    """(ticks, model evaluations) per `step` line of a --cycles run."""
+    rows = []
+    with open(out, encoding="ascii") as f:
+        for line in f:
+            fields = line.split()
+            if len(fields) < 2 or fields[1] != "step":
+                continue
+            values = dict(x.split("=", 1) for x in fields[2:] if "=" in x)
+            rows.append((int(values["cycles"]), int(values.get("evaluations", "0"))))
+    if not rows:
+        fail(f"{out}: no step records with cycles=")
+    return rows
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--cycle", default=os.path.join(SOURCE, "..", "shared", "cycles", "hwycol.txt"))
@@ -45,6 +78,8 @@ def main():
     p.add_argument("--image", default=os.path.join(SOURCE, "build-m4f", "bin",
                                                    "hhv_vector_runner.elf"))
     p.add_argument("--keep", default=None, help="keep vector and output in this directory")
+    p.add_argument("--mode", choices=("default", "accumulator", "both"), default="both",
+                   help="controller mode(s) to measure (default: both)")
     args = p.parse_args()
     if not os.path.isfile(args.image):
         fail(f"{args.image}: no image; run `cmake --build --preset cortex-m4f`")
@@ -58,33 +93,25 @@ def main():
     seconds = args.seconds if args.seconds is not None else samples[-1][0] - samples[0][0]
     work = args.keep or tempfile.mkdtemp(prefix="hhv-mcu-cost-")
     os.makedirs(work, exist_ok=True)
-    vector = os.path.join(work, "controller.txt")
-    with open(vector, "w", encoding="ascii") as f:
-        mv.write_vector(f, mv.controller_records(samples, samples[0][0], seconds))
-    out = os.path.join(work, "controller.out")
-    cmd = ["qemu-system-arm", "-M", "mps2-an386", "-cpu", "cortex-m4", "-nographic",
-           "-serial", "null", "-monitor", "none", "-icount", "shift=0",
-           "-semihosting-config", "enable=on,target=native", "-kernel", args.image,
-           "-append", f"{vector} --cycles"]
-    with open(out, "w", encoding="ascii") as f:
-        run = subprocess.run(cmd, stdout=f, stderr=subprocess.PIPE, text=True, timeout=1800)
-    if run.returncode != 0:
-        fail(f"qemu exit {run.returncode}: {(run.stderr.strip().splitlines() or [''])[-1]}")
-    steps, searched = [], []
-    with open(out, encoding="ascii") as f:
-        for line in f:
-            fields = line.split()
-            if len(fields) < 2 or fields[1] != "step":
-                continue
-            values = dict(x.split("=", 1) for x in fields[2:] if "=" in x)
-            ticks = int(values["cycles"])
-            steps.append(ticks)
-            if int(values.get("evaluations", "0")) > 0:
-                searched.append(ticks)
-    if not steps:
-        fail(f"{out}: no step records with cycles=")
-    print(json.dumps(summary("all steps", steps)))
-    print(json.dumps(summary("steps with a model evaluation", searched)))
+    runs = []
+    if args.mode in ("default", "both"):
+        runs.append(("", "controller", mv.controller_records(samples, samples[0][0], seconds)))
+    if args.mode in ("accumulator", "both"):
+        cycle = os.path.splitext(os.path.basename(args.cycle))[0]
+        runs.append((f"accumulator mode, {cycle}: ", "accumulator",
+                     mv.accumulator_cycle_records(samples, samples[0][0], seconds)))
+        runs.append(("accumulator mode, scenario: ", "accumulator-scenario",
+                     mv.accumulator_scenario_records()))
+    for prefix, name, records in runs:
+        vector = os.path.join(work, f"{name}.txt")
+        with open(vector, "w", encoding="ascii") as f:
+            mv.write_vector(f, records)
+        out = os.path.join(work, f"{name}.out")
+        run_image(args.image, vector, out)
+        rows = step_ticks(out)
+        print(json.dumps(summary(prefix + "all steps", [t for t, _ in rows])))
+        print(json.dumps(summary(prefix + "steps with a model evaluation",
+                                 [t for t, n in rows if n > 0])))
     return 0
 
 

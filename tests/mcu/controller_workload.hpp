@@ -3,12 +3,29 @@
 // frames, stepped at recorded times.
 #pragma once
 #include <cstdint>
+#include <type_traits>
+#include <utility>
 
 #include "hhv/control/controller.hpp"
 #include "line_writer.hpp"
 #include "vector_record.hpp"
 
 namespace hhv::mcu {
+
+namespace detail {
+/// Whether an energy decision has the `engine_stop` flag / the `mode` of ECU_ENERGY (the
+/// energy management's newer fields): the energy line prints them when they exist.
+template <typename T, typename = void>
+struct has_engine_stop : std::false_type {};
+template <typename T>
+struct has_engine_stop<T, std::void_t<decltype(std::declval<const T&>().engine_stop)>>
+    : std::true_type {};
+template <typename T, typename = void>
+struct has_energy_mode : std::false_type {};
+template <typename T>
+struct has_energy_mode<T, std::void_t<decltype(std::declval<const T&>().mode)>>
+    : std::true_type {};
+}  // namespace detail
 
 /// What one controller step did: the frames it sent, its outputs and, in the accumulator mode,
 /// the energy management's decision and PLANT_ACCUM's supervision counters.
@@ -25,7 +42,8 @@ struct ControllerStep {
 /// Owns one controller. `frame` records go to on_frame() and print
 /// `t_us rx ID#DATA result=<FrameResult>`; `step` records run step() (timed) and print each sent
 /// frame as `t_us tx ID#DATA`, in the accumulator mode then `t_us energy alpha_m=…
-/// equivalence_factor=… equivalent_fuel_g_s=… regenerating=0|1 accum_accepted=N accum_timeouts=N
+/// equivalence_factor=… equivalent_fuel_g_s=… regenerating=0|1 [engine_stop=0|1]
+/// [energy_mode=N] accum_accepted=N accum_timeouts=N
 /// accum_crc_errors=N accum_counter_errors=N accum_dlc_errors=N accum_range_errors=N`, then
 /// `t_us step state=… reason=… valid=0|1 command=… optimum=… predicted_overall_efficiency=…
 /// evaluations=N`. State: the controller (a few hundred bytes plus the model calibration) and
@@ -61,9 +79,8 @@ class ControllerWorkload {
         .text(" rate_limit_per_s=").real(a.rate_limit_per_s)
         .text(" motor_max_speed_rad_s=").real(a.motor_max_speed_rad_s);
     out.flush_out();
-    out.text("# calibration motor motor_volumetric_efficiency=").real(a.motor_volumetric_efficiency)
-        .text(" motor_torque_efficiency=").real(a.motor_torque_efficiency)
-        .text(" motor_max_displacement_m3_rad=").real(c.model.motor_max_displacement_m3_rad)
+    out.text("# calibration motor motor_max_displacement_m3_rad=")
+        .real(c.model.motor_max_displacement_m3_rad)
         .text(" cvt_to_spur_ratio=").real(c.model.cvt_to_spur_ratio)
         .text(" differential_ratio=").real(c.model.differential_ratio);
     out.flush_out();
@@ -114,8 +131,15 @@ class ControllerWorkload {
           .text(" energy alpha_m=").real(e.alpha_m)
           .text(" equivalence_factor=").real(e.equivalence_factor)
           .text(" equivalent_fuel_g_s=").real(e.equivalent_fuel_g_s)
-          .text(" regenerating=").text(e.regenerating ? "1" : "0")
-          .text(" accum_accepted=").integer(c.accepted_frames)
+          .text(" regenerating=").text(e.regenerating ? "1" : "0");
+      using Decision = hhv::control::EnergyDecision<Real>;
+      if constexpr (detail::has_engine_stop<Decision>::value) {
+        out.text(" engine_stop=").text(e.engine_stop ? "1" : "0");
+      }
+      if constexpr (detail::has_energy_mode<Decision>::value) {
+        out.text(" energy_mode=").integer(static_cast<unsigned>(e.mode));  // EnergyMode VAL_
+      }
+      out.text(" accum_accepted=").integer(c.accepted_frames)
           .text(" accum_timeouts=").integer(c.timeouts)
           .text(" accum_crc_errors=").integer(c.crc_errors)
           .text(" accum_counter_errors=").integer(c.counter_errors)

@@ -6,7 +6,11 @@ Tolerances (docs/mcu.md, "How the MCU is checked"): MCU float vs host float, rel
 every output (what remains is newlib vs glibc libm rounding; measured worst 2e-5, on h);
 host float vs host double, relative 1e-3 (float is good enough for the ECU; measured worst
 1.1e-3 on g1 at an absolute 0.03 N·m, hence the absolute floors). Constraint signs must agree
-wherever |g| exceeds the absolute floor.
+wherever |g| exceeds the absolute floor. Controller runs: rx results, states, reasons, validity,
+and in the accumulator mode the regeneration flag and PLANT_ACCUM's counters exactly; commands
+and the energy management's target alpha_m within 1e-3; its equivalence factor and equivalent
+fuel rate within the relative tolerances above (measured: MCU and host float bit-identical,
+float vs double within 7e-7 relative).
 """
 import math
 import os
@@ -131,6 +135,8 @@ def parse_output(text):
     assert "truncated_lines=0" in lines[-1]
     records = []
     for line in lines[1:-1]:
+        if line.startswith("#"):  # `# mode …` and `# calibration …` lines of a mode line
+            continue
         fields = line.split()
         record = {"t_us": int(fields[0]), "kind": fields[1]}
         if fields[1] in ("rx", "tx"):
@@ -141,7 +147,8 @@ def parse_output(text):
             key, value = item.split("=", 1)
             if key == "g":
                 record[key] = [float.fromhex(x) for x in value.split(",")]
-            elif key in ("complex", "cycles", "evaluations", "valid"):
+            elif key in ("complex", "cycles", "evaluations", "valid", "regenerating",
+                         "engine_stop", "energy_mode") or key.startswith("accum_"):
                 record[key] = int(value)
             elif key in ("state", "reason", "result"):
                 record[key] = value
@@ -239,27 +246,51 @@ def test_nycc_optimiser_on_mcu_matches_host(tmp_path):
         assert 0.0 <= r["motor_displacement_ratio"] <= 1.0
 
 
-def compare_controller_runs(reference, other, what):
+# The accumulator mode's `energy` lines: field -> (relative, absolute) tolerance. alpha_m is
+# the energy management's target command (as the command, 1e-3); the others as efficiencies.
+ENERGY_MCU_VS_HOST = {"alpha_m": (0.0, 1e-3), "equivalence_factor": (1e-4, 1e-6),
+                      "equivalent_fuel_g_s": (1e-4, 1e-6)}
+ENERGY_FLOAT_VS_DOUBLE = {"alpha_m": (0.0, 1e-3), "equivalence_factor": (1e-3, 1e-5),
+                          "equivalent_fuel_g_s": (1e-3, 1e-5)}
+ENERGY_EXACT = ("regenerating", "engine_stop", "energy_mode", "accum_accepted", "accum_timeouts",
+                "accum_crc_errors", "accum_counter_errors", "accum_dlc_errors",
+                "accum_range_errors")  # engine_stop, energy_mode: when the firmware has them
+
+
+def compare_controller_runs(reference, other, what, energy_tolerances=ENERGY_MCU_VS_HOST):
     """Controller runs agree: same rx results, same states and reasons at every step, command
-    within 1e-3, and identical tx frames wherever the step's outputs are bit-identical."""
+    within 1e-3, the `energy` lines (accumulator mode) within `energy_tolerances` with the
+    flag and counters equal, and identical tx frames wherever the step's outputs are
+    bit-identical."""
     assert [(r["t_us"], r["kind"]) for r in reference] == [(o["t_us"], o["kind"]) for o in other]
     problems = []
     pending_tx = []
+    energy_same = True
     for r, o in zip(reference, other):
         if r["kind"] == "rx" and (r["frame"], r["result"]) != (o["frame"], o["result"]):
             problems.append(f"t={r['t_us']}: rx {r['result']} vs {o['result']}")
         elif r["kind"] == "tx":
             pending_tx.append((r["frame"], o["frame"]))
+        elif r["kind"] == "energy":
+            for key in ENERGY_EXACT:
+                if r.get(key) != o.get(key):
+                    problems.append(f"t={r['t_us']}: {key} {r[key]} vs {o[key]}")
+            for key, (rel, floor) in energy_tolerances.items():
+                if abs(r[key] - o[key]) > rel * max(abs(r[key]), abs(o[key])) + floor:
+                    problems.append(f"t={r['t_us']}: {key} {r[key]!r} vs {o[key]!r}")
+            energy_same = all(r[key] == o[key] for key in energy_tolerances)
         elif r["kind"] == "step":
             if (r["state"], r["reason"], r["valid"]) != (o["state"], o["reason"], o["valid"]):
                 problems.append(f"t={r['t_us']}: {r['state']}/{r['reason']} vs "
                                 f"{o['state']}/{o['reason']}")
             if abs(r["command"] - o["command"]) > 1e-3:
                 problems.append(f"t={r['t_us']}: command {r['command']} vs {o['command']}")
-            same_outputs = all(r[k] == o[k] for k in ("command", "predicted_overall_efficiency"))
+            same_outputs = energy_same and all(
+                r[k] == o[k] for k in ("command", "predicted_overall_efficiency"))
             if same_outputs and any(a != b for a, b in pending_tx):
                 problems.append(f"t={r['t_us']}: same outputs but tx {pending_tx}")
             pending_tx = []
+            energy_same = True
     assert not problems, (f"{what}: {len(problems)} disagreements, first: "
                           + "; ".join(problems[:5]) + stale_hint())
 
@@ -290,6 +321,159 @@ def test_controller_on_mcu_matches_host_over_a_recorded_run(tmp_path):
     assert {"accepted", "crc_mismatch"} <= results, results
     assert sum(r["kind"] == "tx" for r in on_mcu) == 2 * len(steps)  # COMMAND + STATUS a step
     assert "dropped_tx=0" in mcu.stdout.splitlines()[-1]
+
+
+def calibration_lines(text):
+    """The `# calibration GROUP name=value …` lines of a `mode accumulator` run: name -> value
+    (hex floats as floats, integers as ints)."""
+    values = {}
+    for line in text.splitlines():
+        if line.startswith("# calibration "):
+            for item in line.split()[3:]:
+                key, value = item.split("=", 1)
+                values[key] = int(value) if value.isdigit() else float.fromhex(value)
+    return values
+
+
+def accumulator_steps(records):
+    """One dict per controller step of an accumulator-mode run: the `energy` and `step` lines'
+    fields (energy ones under "energy") and the tx frames sent."""
+    steps, tx, energy = [], [], None
+    for r in records:
+        if r["kind"] == "tx":
+            tx.append(r["frame"])
+        elif r["kind"] == "energy":
+            energy = r
+        elif r["kind"] == "step":
+            assert energy is not None and energy["t_us"] == r["t_us"], f"t={r['t_us']}: no energy line"
+            steps.append({**r, "energy": energy, "tx": tx})
+            tx, energy = [], None
+    return steps
+
+
+def test_accumulator_mode_on_mcu_matches_host_and_covers_every_branch(tmp_path):
+    """make_vector's accumulator scenario (PLANT_ACCUM from the plant's gas law under an
+    open-loop stand-in, SOC 0 to 1, a PLANT_ACCUM timeout, a PLANT_WHEEL dropout, a bad CRC)
+    with `mode accumulator`, on the MCU and both host builds; then, from what the frames said
+    and what the controller printed, that every branch of the energy management ran."""
+    need_image()
+    need_host()
+    pytest.importorskip("hhv_trace.synth", reason="hhv_trace is installed by tools/setup.sh")
+    pytest.importorskip("cantools", reason="cantools is installed into .venv by tools/setup.sh")
+    trace = []
+    records = make_vector.accumulator_scenario_records(trace=trace)
+    write(tmp_path / "accumulator.txt", records)
+    mcu = run_mcu(tmp_path, "accumulator.txt")
+    assert mcu.returncode == 0, mcu.stderr
+    outputs = {"mcu": mcu.stdout}
+    for name, runner in (("float", HOST_FLOAT), ("double", HOST_DOUBLE)):
+        run = run_host(runner, tmp_path / "accumulator.txt")
+        assert run.returncode == 0, run.stderr
+        outputs[name] = run.stdout
+    for name, text in outputs.items():
+        assert text.splitlines()[1] == "# mode accumulator", f"{name}: the mode line was not taken"
+    runs = {name: parse_output(text) for name, text in outputs.items()}
+    compare_controller_runs(runs["float"], runs["mcu"], "MCU vs host float")
+    compare_controller_runs(runs["double"], runs["float"], "host float vs host double",
+                            ENERGY_FLOAT_VS_DOUBLE)
+    assert "dropped_tx=0" in mcu.stdout.splitlines()[-1]
+
+    # The generator's copies of the calibration are the controller's (float: rounded once).
+    cal = calibration_lines(outputs["double"])
+    assert set(cal) == set(make_vector.ACCUM_CALIBRATION), sorted(set(cal) ^ set(make_vector.ACCUM_CALIBRATION))
+    for key, value in make_vector.ACCUM_CALIBRATION.items():
+        assert cal[key] == value, (f"make_vector.ACCUM_CALIBRATION[{key!r}] = {value!r}, the "
+                                   f"controller has {cal[key]!r}: update tests/mcu/make_vector.py")
+        if isinstance(value, float):
+            assert calibration_lines(outputs["mcu"])[key] == make_vector.f32(value), key
+
+    steps = accumulator_steps(runs["mcu"])
+    assert len(steps) == len(trace) == round(make_vector.scenario_schedule()[0][-1] * 100)
+    assert all(len(s["tx"]) >= 2 for s in steps)  # ECU_COMMAND, ECU_STATUS (+ what the mode adds)
+    assert len({len(s["tx"]) for s in steps}) == 1, "a different number of frames in some steps"
+    motor_per_wheel = cal["cvt_to_spur_ratio"] * cal["differential_ratio"]
+    p_full = cal["max_pressure_Pa"] - cal["pressure_margin_Pa"]
+    p_empty = cal["min_pressure_Pa"] + cal["pressure_margin_Pa"]
+    guard = 1e-4  # relative: inputs this close to a threshold may round either way in float
+
+    def clearly(x, op, limit):
+        return x < limit * (1 - guard) if op == "<" else x > limit * (1 + guard)
+
+    groups = {name: [] for name in ("regeneration", "held_full", "over_speed_braking",
+                                    "over_speed_driving", "discharging", "engine_charging",
+                                    "near_empty", "standstill")}
+    for tr, s in zip(trace, steps):
+        e = s["energy"]
+        sent = all(tr.get(m) is not None for m in ("PLANT_WHEEL", "PLANT_DEMAND", "PLANT_ACCUM"))
+        if not sent or s["state"] not in ("STANDBY", "ACTIVE") or e["equivalence_factor"] == 0:
+            continue  # no decision this step (INIT, DEGRADED, PLANT_ACCUM lost or not fresh)
+        wheel = tr["PLANT_WHEEL"]["RearWheelSpeed"]
+        torque = tr["PLANT_DEMAND"]["WheelTorqueDemand"]
+        accum = tr["PLANT_ACCUM"]
+        p_Pa, soc, brake = accum["AccumPressure"] * 1e5, accum["AccumSoc"], accum["BrakeTorqueDemand"]
+        motor = motor_per_wheel * wheel
+        alpha = e["alpha_m"]
+        row = (s["t_us"], alpha, e["regenerating"], p_Pa, soc)
+        braking = torque < 0 or brake > 0
+        if wheel < 0.5 * (1 - guard) and braking:  # held at rest: nothing to regenerate
+            groups["standstill"].append(row)
+            continue
+        if wheel < 0.5 * (1 + guard) or not (clearly(motor, "<", cal["motor_max_speed_rad_s"])
+                                             or clearly(motor, ">", cal["motor_max_speed_rad_s"])):
+            continue
+        if clearly(motor, ">", cal["motor_max_speed_rad_s"]):
+            groups["over_speed_braking" if braking else "over_speed_driving"].append(row)
+            continue
+        if p_Pa <= p_empty * (1 + guard):
+            groups["near_empty"].append(row)
+        if braking and clearly(p_Pa, "<", p_full):
+            groups["regeneration"].append(row)
+        elif braking and clearly(p_Pa, ">", p_full):
+            groups["held_full"].append(row)
+        elif not braking and alpha > 0:
+            groups["discharging"].append(row)
+        elif not braking and alpha < 0:
+            groups["engine_charging"].append(row)
+    counts = {name: len(rows) for name, rows in groups.items()}
+    assert all(n > 0 for n in counts.values()), f"the scenario misses a branch: {counts}"
+    # Braking with room in the accumulator: the motor takes what it can (docs/accumulator.md).
+    for t, alpha, regen, _, _ in groups["regeneration"]:
+        assert regen == 1 and -1.0 <= alpha < 0, f"t={t}: braking: alpha {alpha}, regenerating {regen}"
+    alphas = [row[1] for row in groups["regeneration"]]
+    assert min(alphas) == -1.0 and any(-1.0 < a < -0.05 for a in alphas), "full and part stroke"
+    for name in ("held_full", "over_speed_braking", "over_speed_driving", "standstill"):
+        bad = [row for row in groups[name] if row[1] != 0 or row[2] != 0]
+        assert not bad, f"{name}: the motor should stay at 0, first {bad[:3]}"
+    assert not [row for row in groups["near_empty"] if row[1] > 0], "discharging within p_min's margin"
+    assert all(p > p_empty for _, _, _, p, _ in groups["discharging"])
+    assert all(soc < cal["soc_target"] and p < p_full for _, _, _, p, soc in groups["engine_charging"])
+
+    # PLANT_ACCUM's supervision: a bad CRC counted, a dropout longer than the timeout counted
+    # once with the command ramping to 0 meanwhile, and every good frame accepted.
+    last = steps[-1]["energy"]
+    bad_crc = sum("PLANT_ACCUM" in tr.get("bad_crc", []) for tr in trace)
+    rx_accum = [r for r in runs["mcu"] if r["kind"] == "rx" and r["frame"].startswith("140#")]
+    assert bad_crc >= 1 and sum(r["result"] == "crc_mismatch" for r in rx_accum) == bad_crc
+    assert last["accum_crc_errors"] == bad_crc and last["accum_counter_errors"] == 0
+    assert last["accum_accepted"] == sum(r["result"] == "accepted" for r in rx_accum) == len(rx_accum) - bad_crc
+    missing = [i for i, tr in enumerate(trace) if "PLANT_ACCUM" not in tr]
+    assert missing and missing == list(range(missing[0], missing[-1] + 1)), "one dropout window"
+    assert (len(missing) + 1) * make_vector.STEP_US > cal["accum_timeout_us"]  # it must time out
+    assert last["accum_timeouts"] == 1
+    first_timeout = next(i for i, s in enumerate(steps) if s["energy"]["accum_timeouts"] == 1)
+    assert missing[0] < first_timeout <= missing[-1] + 1
+    assert steps[first_timeout - 1]["command"] > 0, "the dropout should come while discharging"
+    ramp = cal["degraded_ramp_per_s"] * cal["step_period_s"]
+    for before, now in zip(steps[first_timeout - 1:missing[-1]], steps[first_timeout:missing[-1] + 1]):
+        assert now["energy"]["equivalence_factor"] == 0, f"t={now['t_us']}: a decision without PLANT_ACCUM"
+        assert abs(now["command"]) <= max(0.0, abs(before["command"]) - ramp) + 1e-6, \
+            f"t={now['t_us']}: command {now['command']} after {before['command']}: not ramping to 0"
+    degraded = [s for s in steps if s["state"] == "DEGRADED"]
+    assert degraded and all(s["energy"]["equivalence_factor"] == 0 for s in degraded)
+    # The mode really drove the command: both signs reach the ECU_COMMAND.
+    commands = [s["command"] for s in steps]
+    assert min(commands) <= -0.5 and max(commands) >= 0.5
+    print("branches:", counts)
 
 
 def test_hard_points_on_mcu_match_host(tmp_path):
@@ -333,6 +517,10 @@ BAD_LINES = [
     ("10 eval 1 2 3 4\n", 2, "unexpected text"),
     ("20 eval 1 2 3\n10 eval 1 2 3\n", 3, "backwards"),
     ("x" * 300 + "\n", 2, "longer than 255"),
+    ("mode turbo\n", 2, "unknown controller mode"),
+    ("mode accumulator please\n", 2, "unexpected text"),
+    ("mode accumulator\nmode default\n", 3, "second 'mode' line"),
+    ("10 step\nmode accumulator\n", 3, "'mode' line after the first record"),
 ]
 
 
@@ -355,6 +543,9 @@ def test_host_runner_rejects_missing_header_and_file(tmp_path):
     (tmp_path / "noheader.txt").write_text("10 eval 1 2 3\n")
     result = run_host(HOST_FLOAT, tmp_path / "noheader.txt")
     assert result.returncode == 2 and "'hhv-vector 1' header" in result.stderr
+    (tmp_path / "mode-first.txt").write_text("mode accumulator\nhhv-vector 1\n")
+    result = run_host(HOST_FLOAT, tmp_path / "mode-first.txt")
+    assert result.returncode == 2 and "before the 'hhv-vector 1' header" in result.stderr
     (tmp_path / "v2.txt").write_text("hhv-vector 2\n")
     result = run_host(HOST_FLOAT, tmp_path / "v2.txt")
     assert result.returncode == 2 and "unsupported vector version" in result.stderr
