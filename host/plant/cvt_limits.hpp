@@ -1,27 +1,37 @@
-// The physical limits of the hydraulic CVT that the thesis leaves out: pump and motor maximum
-// speed and maximum pressure, turned into the largest motor ratio α̂m allowed at an operating point.
+// The plant's view of the hydraulic CVT's physical limits (pump and motor maximum speed, maximum
+// pressure): the ceiling on α̂m from the model's cvt_ceiling, the pump stroke and pressure.
 #pragma once
 #include <cmath>
 
 #include "hhv/model/calibration.hpp"
+#include "hhv/model/cvt_limits.hpp"
 
 namespace hhv::plant {
 
-/// Limits of the ~20 cm³/rev axial-piston units (assumed catalogue-class values, docs/plant.md).
+/// Limits of the ~20 cm³/rev axial-piston units (assumed catalogue-class values, docs/plant.md),
+/// always in force in the plant. Defaults: the model's (hhv::model::CvtLimits, the one source).
 struct CvtLimitParams {
-  double pump_max_speed_rad_s = 6000.0 * 3.14159265358979323846 / 30.0;   ///< 6000 rpm
-  double motor_max_speed_rad_s = 6000.0 * 3.14159265358979323846 / 30.0;  ///< 6000 rpm
-  double max_pressure_Pa = 350e5;  ///< 350 bar peak (the working pressure is 206.8 bar)
+  double pump_max_speed_rad_s = hhv::model::CvtLimits<double>{}.pump_max_speed_rad_s;  ///< 6000 rpm
+  double motor_max_speed_rad_s = hhv::model::CvtLimits<double>{}.motor_max_speed_rad_s;  ///< 6000 rpm
+  /// 350 bar peak (the working pressure is 206.8 bar)
+  double max_pressure_Pa = hhv::model::CvtLimits<double>{}.max_pressure_Pa;
+
+  /// These limits as the model's, switched on (what cvt_ceiling takes). Costs O(1).
+  hhv::model::CvtLimits<double> model_limits() const {
+    hhv::model::CvtLimits<double> m{};
+    m.enabled = true;
+    m.pump_max_speed_rad_s = pump_max_speed_rad_s;
+    m.motor_max_speed_rad_s = motor_max_speed_rad_s;
+    m.max_pressure_Pa = max_pressure_Pa;
+    return m;
+  }
 };
 
-/// Which limit set the ceiling.
-enum class CvtLimit : unsigned char { none = 0, motor_speed, pump_speed, pressure };
+/// Which limit set the ceiling (the model's enum).
+using CvtLimit = hhv::model::CvtLimit;
 
-/// The largest α̂m allowed, and why.
-struct CvtCeiling {
-  double alpha_max = 1.0;
-  CvtLimit binding = CvtLimit::none;
-};
+/// The largest α̂m allowed, and why (the model's result type).
+using CvtCeiling = hhv::model::CvtCeiling<double>;
 
 /// The CVT's state at an operating point for a given α̂m (Eqs. 2.39, 2.61, 2.30).
 struct CvtPoint {
@@ -32,13 +42,16 @@ struct CvtPoint {
   double pressure_Pa = 0.0;         ///< P while α̂p ≤ 1 (pressure control holds it), else P·α̂p
 };
 
-/// The CVT's kinematics and limits with the calibration's constants folded once, so that an
-/// evaluation costs at most one divide.
+/// The CVT's kinematics with the calibration's constants folded once (a point costs at most one
+/// divide), and its limits as the model computes them (hhv::model::cvt_ceiling).
 class CvtLimiter {
  public:
-  /// Folds the constants of Eqs. 2.39 and 2.61. Costs ~15 flops.
+  /// Folds the constants of Eqs. 2.39 and 2.61 and keeps a copy of `cal` for the ceiling.
+  /// Costs ~15 flops and a copy of the calibration.
   CvtLimiter(const hhv::model::Calibration<double>& cal, const CvtLimitParams& limits)
       : limits_(limits),
+        model_cal_(cal),
+        model_limits_(limits.model_limits()),
         working_pressure_Pa_(cal.working_pressure_Pa),
         motor_speed_per_wheel_(cal.cvt_to_spur_ratio * cal.differential_ratio),  // Eq. 2.61
         psi_times_torque_Nm_(cal.cvt_to_spur_ratio * cal.differential_ratio *
@@ -70,32 +83,16 @@ class CvtLimiter {
     return p;
   }
 
-  /// The ceiling on α̂m at an operating point: 1 (none) without drive torque — the CVT then
-  /// carries no power whatever α̂m is, so the swashplate may keep its position; 0 when the
-  /// motor (which turns with the wheels, Eq. 2.61) is over speed; else the largest α̂m ≤ 1 that keeps
-  /// the pump under its speed (ωh ∝ α̂m) and the pressure P·α̂p under max_pressure_Pa (α̂p is
-  /// affine in α̂m). When even α̂m = 0 needs more than the maximum pressure the ceiling is 0 and
-  /// `binding` says pressure. Cost: ~15 flops, at most 3 divides.
+  /// The ceiling on α̂m at an operating point and the limit that set it, from the model's
+  /// cvt_ceiling (the computation the controller uses too): 1 (none) without drive torque — the
+  /// CVT then carries no power whatever α̂m is, so the swashplate may keep its position; 0 when
+  /// the motor (which turns with the wheels, Eq. 2.61) is over speed; else the largest α̂m ≤ 1
+  /// that keeps the pump under its speed (ωh ∝ α̂m) and the pressure P·α̂p under max_pressure_Pa
+  /// (α̂p is affine in α̂m). When even α̂m = 0 needs more than the maximum pressure the ceiling
+  /// is 0 and `binding` says pressure. Cost: that of hhv::model::cvt_ceiling (~20 flops, at
+  /// most 7 divides).
   CvtCeiling ceiling(double wheel_speed_rad_s, double wheel_torque_Nm) const {
-    CvtCeiling c;
-    if (!(wheel_torque_Nm > 0.0)) return {1.0, CvtLimit::none};
-    const double w = std::fabs(wheel_speed_rad_s);
-    if (motor_speed_per_wheel_ * w > limits_.motor_max_speed_rad_s) {
-      return {0.0, CvtLimit::motor_speed};
-    }
-    const double psi = psi_times_torque_Nm_ / wheel_torque_Nm;  // Eq. 2.39
-    const double pump_speed_per_alpha = pump_speed_factor_ * psi * w;  // Eq. 2.61
-    if (pump_speed_per_alpha > limits_.pump_max_speed_rad_s) {
-      c.alpha_max = limits_.pump_max_speed_rad_s / pump_speed_per_alpha;
-      c.binding = CvtLimit::pump_speed;
-    }
-    const double k = wheel_torque_Nm * pump_ratio_per_Nm_;  // α̂p at α̂m = 0
-    if (k * (psi * c.alpha_max + 1.0) > pressure_ratio_cap_) {
-      const double a = (pressure_ratio_cap_ / k - 1.0) / psi;
-      c.alpha_max = a > 0.0 ? a : 0.0;
-      c.binding = CvtLimit::pressure;
-    }
-    return c;
+    return hhv::model::cvt_ceiling(model_cal_, model_limits_, wheel_speed_rad_s, wheel_torque_Nm);
   }
 
   /// True when the pressure P·α̂p at this point exceeds max_pressure_Pa (Eq. 2.61).
@@ -110,6 +107,8 @@ class CvtLimiter {
 
  private:
   CvtLimitParams limits_;
+  hhv::model::Calibration<double> model_cal_;
+  hhv::model::CvtLimits<double> model_limits_;
   double working_pressure_Pa_;
   double motor_speed_per_wheel_;
   double psi_times_torque_Nm_;
