@@ -72,34 +72,34 @@ def notices(stderr):
                                                                             "hhv baseline"))]
 
 
-def test_sigterm_during_the_baseline_stops_it(long_cycle):
-    status, out, err = stop_when("hhv baseline", ["run", "--cycle", long_cycle,
-                                                  "--controller", "off", "--json"])
+def stopped_run(marker, long_cycle):
+    """`hhv run --json` on the long cycle, controller off, stopped when `marker` shows: checks
+    what every stop reports (exit 128 + SIGTERM, interrupted, no baseline, one stderr line) and
+    returns the JSON result and that line."""
+    status, out, err = stop_when(marker, ["run", "--cycle", long_cycle, "--controller", "off",
+                                          "--json"])
     assert status == 128 + signal.SIGTERM, err
     result = json.loads(out)
     assert result["interrupted"] is True
     assert result["baseline"] is None and result["improvement_pct"] is None
-    assert result["steps"] == DURATION_S * 100  # the closed loop itself ran to the end
     lines = notices(err)
     assert len(lines) == 1, lines
-    assert lines[0].startswith("hhv: stopped by SIGTERM at t = ")
-    assert "of the baseline run" in lines[0]
-    stopped_at_s = float(lines[0].split("t = ")[1].split(" s")[0])
+    assert lines[0].startswith("hhv: stopped by SIGTERM at t = "), lines[0]
+    return result, lines[0]
+
+
+def test_sigterm_during_the_baseline_stops_it(long_cycle):
+    result, line = stopped_run("hhv baseline", long_cycle)
+    assert result["steps"] == DURATION_S * 100  # the closed loop itself ran to the end
+    assert "of the baseline run" in line
+    stopped_at_s = float(line.split("t = ")[1].split(" s")[0])
     assert stopped_at_s < DURATION_S  # before the end of the cycle, not after it
 
 
 def test_sigterm_during_the_closed_loop_stops_it_and_runs_no_baseline(long_cycle):
-    status, out, err = stop_when("hhv lockstep", ["run", "--cycle", long_cycle,
-                                                  "--controller", "off", "--json"])
-    assert status == 128 + signal.SIGTERM, err
-    result = json.loads(out)
-    assert result["interrupted"] is True
-    assert result["baseline"] is None
+    result, line = stopped_run("hhv lockstep", long_cycle)
     assert 0 < result["steps"] < DURATION_S * 100
-    lines = notices(err)
-    assert len(lines) == 1, lines
-    assert lines[0].startswith("hhv: stopped by SIGTERM at t = ")
-    assert "baseline run" not in lines[0]
+    assert "baseline run" not in line
 
 
 def test_the_text_summary_of_a_stopped_run_says_interrupted(long_cycle):
