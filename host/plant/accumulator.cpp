@@ -1,8 +1,10 @@
 // The plant's control step in the accumulator mode: the motor drives from or pumps into the
-// accumulator (α̂m ∈ [−1, 1]), the engine drives through the mechanical path, friction brakes the rest.
+// accumulator (α̂m ∈ [−1, 1]), the engine drives through the mechanical path or stops (stop/start),
+// friction brakes the rest.
 #include <algorithm>
 #include <cmath>
 
+#include "hhv/model/accumulator_motor.hpp"
 #include "hhv/model/gear_schedule.hpp"
 #include "plant/plant.hpp"
 
@@ -24,8 +26,9 @@ void Plant::advance_accumulator() {
   const double v_start = vehicle_.speed_m_s();
   const double t0 = static_cast<double>(step_index_) * cal_.control_period_s;
   const double motor_per_wheel = m.cvt_to_spur_ratio * m.differential_ratio;  // ω2/ωw, Eq. 2.61
-  const double vm = m.motor_max_displacement_m3_rad;
-  const double eta_v = ap.motor_volumetric_efficiency, eta_t = ap.motor_torque_efficiency;
+  const hhv::model::AccumulatorMotorParams<double>& mp = ap.motor;
+  // Below this the residual demand is the motor's bisection round-off, not the engine's (N·m).
+  constexpr double kEngineNeededNm = 1e-3;
 
   double max_wheel_torque = 0.0, ceiling_hi = 1.0, regen_Nm = 0.0, friction_Nm = 0.0;
   EngineState engine_state = engine_.state();
@@ -37,8 +40,6 @@ void Plant::advance_accumulator() {
     const double wheel_speed0 = v0 * inv_r;  // Eq. 2.6
     const double motor_speed0 = motor_per_wheel * wheel_speed0;
     const double p = accumulator_.pressure_Pa();
-    // Per-wheel torque of the motor at full stroke, ideal: ξ2 ξd P Vm / 2 (Eq. 2.39's ψ Tw).
-    const double unit_Nm = 0.5 * motor_per_wheel * p * vm;
     // Limits of the stroke now: the motor's speed (declutched above it), p_min, p_max.
     const bool speed_ok = motor_speed0 <= cal_.cvt_limits.motor_max_speed_rad_s;
     const bool can_draw = speed_ok && accumulator_.room_out_m3() > 0.0;
@@ -50,31 +51,40 @@ void Plant::advance_accumulator() {
     if (cmd.alpha_m < 0.0 && !can_pump) accumulator_full_s_ += dt_s_;
     if ((a > 0.0 && !can_draw) || (a < 0.0 && !can_pump)) a = 0.0;
 
-    // Engine limit (mechanical path, α̂m = 0 in Eq. 2.40) plus or minus the motor's torque.
+    // Engine limit (mechanical path, α̂m = 0 in Eq. 2.40) plus or minus the motor's torque
+    // (Eq. 2.60 efficiencies, accumulator_motor.hpp). A stopped engine the ECU keeps stopped
+    // adds nothing: the motor alone drives (the driver is limited to it while its stroke ramps).
+    const bool held_off = !engine_.state().running && cmd.engine_stop;
     const double engine_speed0 =
         powertrain_.coupled_engine_speed_rad_s(wheel_speed0, gearbox_ratio);
     const double mech_max =
-        powertrain_.max_wheel_torque_Nm(engine_.max_torque_Nm(engine_speed0), gearbox_ratio, 0.0);
-    const double hyd_cmd_Nm = a > 0.0 ? a * unit_Nm * eta_t : a * unit_Nm / eta_t;
+        held_off ? 0.0
+                 : powertrain_.max_wheel_torque_Nm(engine_.max_torque_Nm(engine_speed0),
+                                                   gearbox_ratio, 0.0);
+    const double hyd_cmd_Nm =
+        hhv::model::accumulator_motor_wheel_torque_Nm(m, mp, a, p, motor_speed0);
     max_wheel_torque = std::max(0.0, mech_max + hyd_cmd_Nm);
     drv = driver_.step(dt_s_, ref, v0, max_wheel_torque);
     const double drive_Nm = std::max(0.0, drv.torque_request_Nm);
     const double brake_Nm = std::max(0.0, -drv.torque_request_Nm);
 
     // The split. Braking: the motor (α̂m < 0) takes up to the whole brake demand, no motoring.
-    // Driving: the motor's torque (either sign), never more than the demand.
+    // Driving: the motor's torque (either sign), never more than the demand; the stroke that
+    // gives exactly the demand by bisection when the command would give more.
     double a_eff = 0.0;
     if (brake_Nm > 0.0) {
       a_eff = std::min(a, 0.0);
-      if (unit_Nm > 0.0 && -a_eff * unit_Nm / eta_t > brake_Nm) a_eff = -brake_Nm * eta_t / unit_Nm;
+      if (-hhv::model::accumulator_motor_wheel_torque_Nm(m, mp, a_eff, p, motor_speed0) > brake_Nm)
+        a_eff = hhv::model::accumulator_motor_alpha_for_torque(m, mp, -brake_Nm, p, motor_speed0);
     } else if (drive_Nm > 0.0) {
       a_eff = a;
-      if (unit_Nm > 0.0 && a_eff * unit_Nm * eta_t > drive_Nm) a_eff = drive_Nm / (unit_Nm * eta_t);
+      if (hhv::model::accumulator_motor_wheel_torque_Nm(m, mp, a_eff, p, motor_speed0) > drive_Nm)
+        a_eff = hhv::model::accumulator_motor_alpha_for_torque(m, mp, drive_Nm, p, motor_speed0);
     }
     // Flow out of the accumulator this step (Eq. 2.30 with the motor's speed): never past the
     // working range, so p_min ≤ p ≤ p_max holds exactly.
-    double fluid_out = a_eff > 0.0 ? vm * a_eff * motor_speed0 / eta_v * dt_s_
-                                   : vm * a_eff * motor_speed0 * eta_v * dt_s_;
+    double fluid_out =
+        hhv::model::accumulator_motor_flow_out_m3_s(m, mp, a_eff, p, motor_speed0) * dt_s_;
     if (fluid_out > accumulator_.room_out_m3() && fluid_out > 0.0) {
       a_eff *= accumulator_.room_out_m3() / fluid_out;
       fluid_out = accumulator_.room_out_m3();
@@ -82,25 +92,46 @@ void Plant::advance_accumulator() {
       a_eff *= accumulator_.room_in_m3() / -fluid_out;
       fluid_out = -accumulator_.room_in_m3();
     }
-    const double hyd_Nm = a_eff > 0.0 ? a_eff * unit_Nm * eta_t : a_eff * unit_Nm / eta_t;
+    double hyd_Nm = hhv::model::accumulator_motor_wheel_torque_Nm(m, mp, a_eff, p, motor_speed0);
     regen_Nm = brake_Nm > 0.0 ? -hyd_Nm : 0.0;
     friction_Nm = brake_Nm - regen_Nm;
-    const double engine_wheel_Nm = brake_Nm > 0.0 ? 0.0 : drive_Nm - hyd_Nm;  // ≥ 0
+    double engine_wheel_Nm = brake_Nm > 0.0 ? 0.0 : drive_Nm - hyd_Nm;  // ≥ 0
+
+    // Stop/start: the engine stops when the ECU lets it (CmdEngineStop, never on a lost
+    // command) and the motor meets the whole demand; otherwise it runs. Held off, it restarts
+    // against the ECU's wish (counted as forced) only when the driver asks for more than the
+    // motor gives at full stroke (or at the accumulator's limit).
+    const bool engine_needed = engine_wheel_Nm > kEngineNeededNm;
+    const bool motor_at_most = a >= 1.0 || !can_draw;
+    const bool forced = held_off && drv.saturated_high && motor_at_most;
+    const bool stop = cmd.engine_stop && (held_off ? !forced : !engine_needed);
+    if (stop && drive_Nm > 0.0) {  // the motor alone: the round-off residual is the motor's
+      hyd_Nm = drive_Nm;
+      engine_wheel_Nm = 0.0;
+    }
+    if (forced) ++engine_forced_starts_;
 
     const VehicleStep vstep = vehicle_.step(dt_s_, drive_Nm, brake_Nm);
     const double wheel_speed = vstep.mean_speed_m_s * inv_r;  // Eq. 2.6
     last_point_ = powertrain_.operating_point(wheel_speed, engine_wheel_Nm, gearbox_ratio, 0.0);
-    engine_state = engine_.step(dt_s_, last_point_.engine_speed_rad_s, last_point_.engine_torque_Nm,
-                                last_point_.engine_power_W, last_point_.bsfc_g_per_kWh,
-                                last_point_.fuel_map_g_s);
+    if (stop) {
+      engine_state = engine_.step_stopped(dt_s_);
+      engine_off_s_ += dt_s_;
+    } else {
+      engine_state = engine_.step(dt_s_, last_point_.engine_speed_rad_s,
+                                  last_point_.engine_torque_Nm, last_point_.engine_power_W,
+                                  last_point_.bsfc_g_per_kWh, last_point_.fuel_map_g_s);
+    }
     const double e_before = accumulator_.energy_J();
     accumulator_.flow_out(fluid_out);
     const double e_after = accumulator_.energy_J();
 
     // Ledger: the vehicle's brake work splits in the ratio of the torques (one Coulomb force);
-    // the drive work splits between the engine's and the motor's torque.
-    const double fuel_J = engine_state.fuel_rate_g_s * fuel_J_per_g_ * dt_s_;
-    const double brake_power_J = last_point_.engine_power_W * dt_s_;
+    // the drive work splits between the engine's and the motor's torque. A restart's fuel is
+    // an engine loss.
+    const double fuel_J =
+        (engine_state.fuel_rate_g_s * dt_s_ + engine_state.restart_fuel_g) * fuel_J_per_g_;
+    const double brake_power_J = stop ? 0.0 : last_point_.engine_power_W * dt_s_;
     const double regen_J = brake_Nm > 0.0 ? vstep.work.brake_J * regen_Nm / brake_Nm : 0.0;
     const double hyd_drive_J = drive_Nm > 0.0 ? vstep.work.drive_J * hyd_Nm / drive_Nm : 0.0;
     ledger_.fuel_J += fuel_J;
@@ -134,45 +165,14 @@ void Plant::advance_accumulator() {
   last_cvt_.pressure_Pa = accumulator_.pressure_Pa();  // the pump strokes 0: α̂p = 0
   ++step_index_;
 
-  const double t_end = static_cast<double>(step_index_) * cal_.control_period_s;
-  const CycleSample ref_end = reference_.sample(t_end);
+  fill_step_record(cmd, engine_state, v_start, max_wheel_torque, ceiling_hi);
   StepRecord& rec = record_;
-  rec.step = step_index_ - 1;
-  rec.time_s = t_end;
-  rec.cycle_speed_m_s = ref_end.speed_m_s;
-  rec.cycle_accel_m_s2 = ref_end.accel_m_s2;
-  rec.vehicle_speed_m_s = vehicle_.speed_m_s();
-  rec.accel_m_s2 = (vehicle_.speed_m_s() - v_start) / cal_.control_period_s;
-  rec.distance_m = vehicle_.position_m();
-  rec.speed_error_m_s = ref_end.speed_m_s - vehicle_.speed_m_s();
-  rec.wheel_speed_rad_s = last_point_.wheel_speed_rad_s;
-  rec.wheel_torque_demand_Nm = last_driver_.torque_request_Nm;
-  rec.wheel_torque_Nm = std::max(0.0, last_driver_.torque_request_Nm);
   rec.brake_torque_Nm = friction_Nm;
   rec.regen_torque_Nm = regen_Nm;
-  rec.max_wheel_torque_Nm = max_wheel_torque;
-  rec.gear = gear_;
-  rec.engine_speed_rad_s = engine_state.speed_rad_s;
-  rec.engine_torque_Nm = engine_state.torque_Nm;
-  rec.engine_power_W = engine_state.brake_power_W;
-  rec.fuel_rate_g_s = engine_state.fuel_rate_g_s;
-  rec.fuel_g = engine_.fuel_g();
-  rec.motor_cmd = cmd.alpha_m;
-  rec.motor_actual = actuator_.position();
-  rec.motor_ceiling = ceiling_hi;
   rec.pump_ratio = 0.0;
   rec.pressure_Pa = rec.accumulator_pressure_Pa = accumulator_.pressure_Pa();
   rec.soc = accumulator_.soc();
-  rec.drivetrain_efficiency = last_point_.drivetrain_efficiency;
-  const double fuel_power_W = engine_state.fuel_rate_g_s * fuel_J_per_g_;
-  rec.efficiency = (last_point_.loaded && fuel_power_W > 0.0)
-                       ? 2.0 * last_point_.wheel_torque_Nm * last_point_.wheel_speed_rad_s /
-                             fuel_power_W
-                       : 0.0;
-  rec.command_fresh = cmd.fresh;
-  rec.command_timed_out = cmd.timed_out;
-  rec.torque_limited = last_driver_.saturated_high;
-  rec.idle_fuel = engine_state.at_idle_floor;
+  rec.engine_running = engine_state.running;
 }
 
 }  // namespace hhv::plant

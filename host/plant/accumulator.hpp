@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "hhv/model/accumulator_motor.hpp"
+
 namespace hhv::plant {
 
 /// Accumulator and motor-as-pump parameters. Sizing (docs/accumulator.md): a 15 L bladder
@@ -20,11 +22,9 @@ struct AccumulatorParams {
   double max_pressure_Pa = 350e5;        ///< p_max: above it the motor may not pump (full)
   double polytropic_index = 1.4;         ///< n (1.4 adiabatic nitrogen)
   double initial_soc = 0.5;              ///< state of charge at the start, 0..1
-  /// The motor's efficiencies working from or into the accumulator (assumed constants for a
-  /// ~20 cm³/rev bent-axis unit near full stroke; the thesis' Eq. 2.60 is fitted for the
-  /// power-split at constant P): volumetric and torque, each applied once per direction.
-  double motor_volumetric_efficiency = 0.95;
-  double motor_torque_efficiency = 0.93;
+  /// The motor's efficiencies working from or into the accumulator: Eq. 2.60 with the thesis'
+  /// motor coefficients at the accumulator's pressure (default), or constants (a what-if).
+  hhv::model::AccumulatorMotorParams<double> motor{};
   /// Charge correction of the fuel: a stored-energy difference ΔE counts as ΔE / (this × LHV)
   /// grams of fuel (a stated mean engine efficiency, brake power over fuel power, of the
   /// Ranger's 4.0 L V6 at its loaded points in the cycles).

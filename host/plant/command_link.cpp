@@ -61,9 +61,11 @@ void CommandLink::on_frame(const can::Frame& frame, std::uint64_t plant_step) {
       alpha_m_ = (cmd.cmd_motor_displacement < 0.0 && !allow_negative_)
                      ? 0.0
                      : cmd.cmd_motor_displacement;
+      engine_stop_ = allow_negative_ && cmd.cmd_engine_stop;  // the accumulator mode only
     } else {
       ++counters_.commands_invalid;
       alpha_m_ = 0.0;
+      engine_stop_ = false;
     }
     return;
   }
@@ -78,6 +80,17 @@ void CommandLink::on_frame(const can::Frame& frame, std::uint64_t plant_step) {
     status_ = status;
     return;
   }
+  if (frame.id == can::ids::kEcuEnergy) {
+    if (!passes_e2e(frame, can::data_ids::kEcuEnergy, energy_e2e_)) return;
+    can::EcuEnergy<double> energy;
+    if (can::decode(frame, energy) != can::Status::ok) {
+      ++counters_.range_errors;
+      return;
+    }
+    ++counters_.energy_frames;
+    energy_ = energy;
+    return;
+  }
   ++counters_.ignored_frames;
 }
 
@@ -87,6 +100,7 @@ CommandDecision CommandLink::decide(std::uint64_t plant_step) const {
   const std::uint64_t age = has_command_ ? plant_step - answered_step_ : plant_step + 1;
   if (has_command_ && age <= timeout_steps_) {
     d.alpha_m = alpha_m_;
+    d.engine_stop = engine_stop_;
     d.fresh = age <= 1;
     return d;
   }

@@ -15,6 +15,7 @@ struct CommandLinkCounters {
   std::uint64_t commands_stale = 0;     ///< passed E2E but echo another step (ignored)
   std::uint64_t commands_invalid = 0;   ///< accepted with CmdValid = 0 (mechanical path asked)
   std::uint64_t status_frames = 0;      ///< ECU_STATUS frames that passed E2E
+  std::uint64_t energy_frames = 0;      ///< ECU_ENERGY frames (accumulator mode) that passed E2E
   std::uint64_t crc_errors = 0;         ///< ECU frames with a CRC mismatch (dropped)
   std::uint64_t dlc_errors = 0;         ///< ECU frames with DLC ≠ 8 (dropped)
   std::uint64_t repeated_counters = 0;  ///< alive counter did not advance (dropped)
@@ -32,6 +33,9 @@ struct CommandDecision {
   double alpha_m = 0.0;     ///< commanded α̂m (0 on fallback or CmdValid = 0)
   bool fresh = false;       ///< from a command that answers this step or the previous one
   bool timed_out = false;   ///< no usable command for longer than the timeout: fallback
+  /// CmdEngineStop of the command in use (the accumulator mode: the ECU lets the engine stop);
+  /// false on fallback, CmdValid = 0, or without the mode.
+  bool engine_stop = false;
 };
 
 /// Keeps the latest usable ECU_COMMAND and the latest ECU_STATUS.
@@ -61,6 +65,8 @@ class CommandLink {
 
   /// The latest ECU_STATUS that passed E2E (default-constructed before any). Cost: O(1).
   const hhv::can::EcuStatus<double>& last_status() const { return status_; }
+  /// The latest ECU_ENERGY (accumulator mode) that passed E2E (default before any). Cost: O(1).
+  const hhv::can::EcuEnergy<double>& last_energy() const { return energy_; }
   /// Counters so far. Cost: O(1).
   const CommandLinkCounters& counters() const { return counters_; }
 
@@ -73,9 +79,12 @@ class CommandLink {
   bool has_command_ = false;
   std::uint64_t answered_step_ = 0;
   double alpha_m_ = 0.0;
+  bool engine_stop_ = false;
   hhv::can::E2eReceiverState command_e2e_{};
   hhv::can::E2eReceiverState status_e2e_{};
+  hhv::can::E2eReceiverState energy_e2e_{};
   hhv::can::EcuStatus<double> status_{};
+  hhv::can::EcuEnergy<double> energy_{};
   CommandLinkCounters counters_{};
 };
 

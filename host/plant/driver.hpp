@@ -27,6 +27,7 @@ struct DriverParams {
 /// What the driver asks for in one internal step.
 struct DriverOutput {
   double torque_request_Nm = 0.0;   ///< saturated request per wheel: > 0 drive, < 0 brake
+  double unsaturated_request_Nm = 0.0;  ///< the same before the drive and brake limits
   double feedforward_Nm = 0.0;      ///< Eq. 2.7 at the reference speed and acceleration
   double speed_error_m_s = 0.0;     ///< reference minus actual speed
   bool saturated_high = false;      ///< the request was cut to the drive limit
@@ -83,6 +84,7 @@ inline DriverOutput Driver::step(double dt_s, const CycleSample& ref, double veh
     integral_Nm_ = 0.0;
     out.holding = true;
     out.torque_request_Nm = std::max(lower, -params_.standstill_hold_torque_Nm);
+    out.unsaturated_request_Nm = out.torque_request_Nm;
     return out;
   }
 
@@ -90,6 +92,7 @@ inline DriverOutput Driver::step(double dt_s, const CycleSample& ref, double veh
   const double unsaturated =
       out.feedforward_Nm + params_.kp_Nm_per_m_s * out.speed_error_m_s + integral_Nm_;
   double request = unsaturated;
+  out.unsaturated_request_Nm = unsaturated;
   if (request > upper) {
     request = upper;
     out.saturated_high = true;

@@ -2,6 +2,7 @@
 // fuel from the BSFC map (Eqs. 2.56, 2.58, 3.1–3.2) and a documented idle fuel rate as the floor.
 #pragma once
 #include <algorithm>
+#include <cstdint>
 
 #include "hhv/model/calibration.hpp"
 #include "hhv/model/engine.hpp"
@@ -21,6 +22,10 @@ struct EngineParams {
   /// light load burns more than at idle; the thesis' map gives less). false: while delivering
   /// power the fuel is the map's alone, as in the thesis. Default true (docs/plant.md).
   bool idle_floor_while_loaded = true;
+  /// Fuel of one restart after a stop (the accumulator mode's stop/start), in seconds of idle
+  /// fuel: 2 s × 0.255 g/s = 0.51 g. An assumption, stated: docs/accumulator.md gives the
+  /// result's sensitivity to it.
+  double restart_fuel_idle_s = 2.0;
 };
 
 /// The engine's operating point during one internal step.
@@ -33,6 +38,8 @@ struct EngineState {
   bool at_idle_floor = false;    ///< the idle rate, not the map, set the fuel flow
   bool over_wot = false;         ///< torque above the WOT line at this speed (Eq. 3.7)
   bool over_speed = false;       ///< speed above the maximum (Eq. 3.8)
+  bool running = true;           ///< false while stopped (stop/start): no speed, torque, fuel
+  double restart_fuel_g = 0.0;   ///< fuel of a restart in this step, g (in fuel_g, not the rate)
 };
 
 /// The engine: a map, no internal dynamics (the thesis is quasi-static; crankshaft inertia is
@@ -75,6 +82,13 @@ class Engine {
   /// idle_floor_while_loaded). Returns the state. Cost: ~10 flops.
   const EngineState& step(double dt_s, double speed_rad_s, double torque_Nm, double brake_power_W,
                           double bsfc_g_per_kWh, double fuel_map_g_s) {
+    state_.restart_fuel_g = 0.0;
+    if (!state_.running) {  // a restart: its fuel at once
+      state_.running = true;
+      ++starts_;
+      state_.restart_fuel_g = params_.restart_fuel_idle_s * params_.idle_fuel_rate_g_s;
+      fuel_g_ += state_.restart_fuel_g;
+    }
     state_.speed_rad_s = speed_rad_s;
     state_.torque_Nm = torque_Nm;
     state_.brake_power_W = brake_power_W;
@@ -90,6 +104,20 @@ class Engine {
     return state_;
   }
 
+  /// One step of `dt_s` with the engine stopped (the accumulator mode's stop/start): no speed,
+  /// no torque, no fuel; the next step() restarts it. Returns the state. Cost: O(1).
+  const EngineState& step_stopped(double dt_s) {
+    (void)dt_s;
+    if (state_.running) ++stops_;
+    state_ = EngineState{};
+    state_.running = false;
+    return state_;
+  }
+  /// Stops so far (transitions running → stopped). Costs O(1).
+  std::uint64_t stops() const { return stops_; }
+  /// Restarts so far (stopped → running). Costs O(1).
+  std::uint64_t starts() const { return starts_; }
+
   /// The last operating point. Costs O(1).
   const EngineState& state() const { return state_; }
   /// Fuel burnt so far, g. Costs O(1).
@@ -103,6 +131,7 @@ class Engine {
   double wot_c0_, wot_c1_, wot_c2_;
   EngineState state_{};
   double fuel_g_ = 0.0;
+  std::uint64_t stops_ = 0, starts_ = 0;
 };
 
 }  // namespace hhv::plant

@@ -63,9 +63,10 @@ const AccumulatorParams& checked_accumulator(const AccumulatorParams& a) {
     bad("polytropic_index = " + fmt(a.polytropic_index) + " must be in (1, 1.7] (use 1.4)");
   if (!(a.initial_soc >= 0.0 && a.initial_soc <= 1.0))
     bad("initial_soc = " + fmt(a.initial_soc) + " must be in [0, 1] (use 0.5)");
-  if (!(a.motor_volumetric_efficiency > 0.0 && a.motor_volumetric_efficiency <= 1.0) ||
-      !(a.motor_torque_efficiency > 0.0 && a.motor_torque_efficiency <= 1.0))
-    bad("motor efficiencies must be in (0, 1] (use 0.95 and 0.93)");
+  const auto& mp = a.motor;
+  if (!(mp.constant_volumetric_efficiency > 0.0 && mp.constant_volumetric_efficiency <= 1.0) ||
+      !(mp.constant_torque_efficiency > 0.0 && mp.constant_torque_efficiency <= 1.0))
+    bad("motor constant efficiencies must be in (0, 1] (use 0.95 and 0.93)");
   return a;
 }
 
@@ -130,6 +131,9 @@ void Plant::emit_frames(std::vector<hhv::can::Frame>& out) {
   s.pump_swash_ratio = last_cvt_.pump_ratio;
   s.cvt_pressure_Pa = last_cvt_.pressure_Pa;
   if (cal_.accumulator.enabled) {
+    // What the driver asks before the drive limit: with the engine stopped the limit is the
+    // motor's stroke of the moment, and the ECU must see a launch to answer it.
+    s.wheel_torque_demand_Nm = last_driver_.unsaturated_request_Nm;
     s.accumulator = true;
     s.accumulator_pressure_Pa = accumulator_.pressure_Pa();
     s.accumulator_soc = accumulator_.soc();
@@ -263,6 +267,15 @@ void Plant::advance() {
   ++step_index_;
 
   // The row of this step: end-of-step state, instantaneous values of the last internal step.
+  fill_step_record(cmd, engine_state, v_start, max_wheel_torque, ceiling.alpha_max);
+  record_.brake_torque_Nm = std::max(0.0, -last_driver_.torque_request_Nm);
+  record_.pump_ratio = last_cvt_.pump_ratio;
+  record_.pressure_Pa = last_cvt_.pressure_Pa;
+}
+
+void Plant::fill_step_record(const CommandDecision& cmd, const EngineState& engine_state,
+                             double v_start_m_s, double max_wheel_torque_Nm,
+                             double motor_ceiling) {
   const double t_end = static_cast<double>(step_index_) * cal_.control_period_s;
   const CycleSample ref_end = reference_.sample(t_end);
   StepRecord& rec = record_;
@@ -271,14 +284,13 @@ void Plant::advance() {
   rec.cycle_speed_m_s = ref_end.speed_m_s;
   rec.cycle_accel_m_s2 = ref_end.accel_m_s2;
   rec.vehicle_speed_m_s = vehicle_.speed_m_s();
-  rec.accel_m_s2 = (vehicle_.speed_m_s() - v_start) / cal_.control_period_s;
+  rec.accel_m_s2 = (vehicle_.speed_m_s() - v_start_m_s) / cal_.control_period_s;
   rec.distance_m = vehicle_.position_m();
   rec.speed_error_m_s = ref_end.speed_m_s - vehicle_.speed_m_s();
   rec.wheel_speed_rad_s = last_point_.wheel_speed_rad_s;
   rec.wheel_torque_demand_Nm = last_driver_.torque_request_Nm;
   rec.wheel_torque_Nm = std::max(0.0, last_driver_.torque_request_Nm);
-  rec.brake_torque_Nm = std::max(0.0, -last_driver_.torque_request_Nm);
-  rec.max_wheel_torque_Nm = max_wheel_torque;
+  rec.max_wheel_torque_Nm = max_wheel_torque_Nm;
   rec.gear = gear_;
   rec.engine_speed_rad_s = engine_state.speed_rad_s;
   rec.engine_torque_Nm = engine_state.torque_Nm;
@@ -287,9 +299,7 @@ void Plant::advance() {
   rec.fuel_g = engine_.fuel_g();
   rec.motor_cmd = cmd.alpha_m;
   rec.motor_actual = actuator_.position();
-  rec.motor_ceiling = ceiling.alpha_max;
-  rec.pump_ratio = last_cvt_.pump_ratio;
-  rec.pressure_Pa = last_cvt_.pressure_Pa;
+  rec.motor_ceiling = motor_ceiling;
   rec.drivetrain_efficiency = last_point_.drivetrain_efficiency;
   const double fuel_power_W = engine_state.fuel_rate_g_s * fuel_J_per_g_;
   rec.efficiency = (last_point_.loaded && fuel_power_W > 0.0)
@@ -343,6 +353,12 @@ PlantSummary Plant::summary() const {
     s.accumulator_pressure_max_Pa = accumulator_pressure_max_Pa_;
     s.accumulator_full_s = accumulator_full_s_;
     s.accumulator_empty_s = accumulator_empty_s_;
+    s.engine_off_s = engine_off_s_;
+    s.engine_stops = engine_.stops();
+    s.engine_starts = engine_.starts();
+    s.engine_forced_starts = engine_forced_starts_;
+    s.restart_fuel_g = static_cast<double>(engine_.starts()) *
+                       cal_.engine.restart_fuel_idle_s * cal_.engine.idle_fuel_rate_g_s;
     const double delta_J = ledger_.accumulator_end_J - ledger_.accumulator_start_J;
     s.corrected_fuel_g =
         s.fuel_g - delta_J / (cal_.accumulator.correction_engine_efficiency * fuel_J_per_g_);

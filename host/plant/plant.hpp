@@ -87,6 +87,10 @@ class Plant {
   /// advance() with the accumulator (cal_.accumulator.enabled): the motor works both ways on
   /// the accumulator, the engine drives through the mechanical path. docs/accumulator.md.
   void advance_accumulator();
+  /// Writes the fields of record_ both modes share, for the step just ended (step_index_ − 1):
+  /// time, cycle, vehicle, driver, engine, command and actuator. Cost: one cycle look-up.
+  void fill_step_record(const CommandDecision& cmd, const EngineState& engine_state,
+                        double v_start_m_s, double max_wheel_torque_Nm, double motor_ceiling);
 
   PlantCalibration cal_;
   hhv::sim::Cycle cycle_;
@@ -108,7 +112,9 @@ class Plant {
   EnergyLedger ledger_{};
   Accumulator accumulator_;
   double accumulator_pressure_min_Pa_ = 0.0, accumulator_pressure_max_Pa_ = 0.0,
-         accumulator_full_s_ = 0.0, accumulator_empty_s_ = 0.0, soc_start_ = 0.0;
+         accumulator_full_s_ = 0.0, accumulator_empty_s_ = 0.0, soc_start_ = 0.0,
+         engine_off_s_ = 0.0;
+  std::uint64_t engine_forced_starts_ = 0;
 
   std::uint64_t step_index_ = 0;
   int gear_ = 1;

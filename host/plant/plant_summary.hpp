@@ -45,6 +45,11 @@ struct PlantSummary {
   double accumulator_pressure_max_Pa = 0.0; ///< highest pressure seen (≤ p_max)
   double accumulator_full_s = 0.0;          ///< time α̂m < 0 was cut because of p_max
   double accumulator_empty_s = 0.0;         ///< time α̂m > 0 was cut because of p_min
+  double engine_off_s = 0.0;                ///< time the engine was stopped (stop/start)
+  std::uint64_t engine_stops = 0;           ///< running → stopped transitions
+  std::uint64_t engine_starts = 0;          ///< restarts (each costs its restart fuel)
+  std::uint64_t engine_forced_starts = 0;   ///< restarts the plant made against CmdEngineStop
+  double restart_fuel_g = 0.0;              ///< fuel of all restarts (in fuel_g)
   /// fuel_g − Δ(stored energy) / (correction_engine_efficiency × LHV): the fuel the run would
   /// have burnt ending at its starting charge. Equals fuel_g without the accumulator.
   double corrected_fuel_g = 0.0;

@@ -41,6 +41,7 @@ struct StepRecord {
   double accumulator_pressure_Pa = 0.0;
   double soc = 0.0;                   ///< 0..1
   double regen_torque_Nm = 0.0;       ///< braking torque per wheel taken by the motor (≥ 0)
+  bool engine_running = true;         ///< false while stop/start has the engine stopped
 };
 
 }  // namespace hhv::plant

@@ -144,7 +144,9 @@ LoopResult run_loop(const Cycle& cycle, const LoopOptions& options, LoopSetup se
     plant_bus = traced.get();
   }
   std::unique_ptr<StepCsvWriter> csv;
-  if (!options.csv_path.empty()) csv = std::make_unique<StepCsvWriter>(options.csv_path);
+  if (!options.csv_path.empty()) {
+    csv = std::make_unique<StepCsvWriter>(options.csv_path, options.plant.accumulator.enabled);
+  }
 
   std::unique_ptr<EcuNode> ecu;
   if (setup.ecu_bus != nullptr && options.controller != ControllerMode::off) {
@@ -260,7 +262,10 @@ LoopResult run_loop(const Cycle& cycle, const LoopOptions& options, LoopSetup se
     plant.advance();
     const plant::StepRecord& record = plant.last_record();
     if (record.motor_actual > 0.0) ++result.cvt_active_steps;
-    if (csv) csv->write(record, ecu ? &ecu->controller().outputs() : nullptr);
+    if (csv) {
+      csv->write(record, ecu ? &ecu->controller().outputs() : nullptr,
+                 ecu ? &ecu->controller().energy_decision() : nullptr);
+    }
     progress->update(record.time_s);
   }
   progress.reset();  // erased before the baseline's line or the stop notice
@@ -331,6 +336,7 @@ control::ControllerCalibration<double> with_accumulator(control::ControllerCalib
   a.min_pressure_Pa = plant.min_pressure_Pa;  // the plant's sizing: one source of truth
   a.max_pressure_Pa = plant.max_pressure_Pa;
   a.motor = plant.motor;
+  a.usable_energy_J = plant::Accumulator(plant).usable_energy_J();
   a.motor_max_speed_rad_s = plant::CvtLimitParams{}.motor_max_speed_rad_s;
   a.idle_fuel_rate_g_s = plant::EngineParams{}.idle_fuel_rate_g_s;
   a.restart_fuel_g = plant::EngineParams{}.restart_fuel_idle_s * a.idle_fuel_rate_g_s;

@@ -133,6 +133,11 @@ nlohmann::json to_json(const LoopResult& r) {
         {"hydraulic_loss_J", s.energy.hydraulic_loss_J},
         {"full_s", s.accumulator_full_s},
         {"empty_s", s.accumulator_empty_s},
+        {"engine_off_s", s.engine_off_s},
+        {"engine_stops", s.engine_stops},
+        {"engine_starts", s.engine_starts},
+        {"engine_forced_starts", s.engine_forced_starts},
+        {"restart_fuel_g", s.restart_fuel_g},
         {"corrected_fuel_g", s.corrected_fuel_g},
         {"corrected_fuel_economy_mpg", s.corrected_fuel_economy_mpg},
         {"corrected_improvement_pct",
@@ -243,7 +248,8 @@ std::string to_text(const EcuNodeResult& r) {
   return out.str();
 }
 
-StepCsvWriter::StepCsvWriter(const std::string& path) {
+StepCsvWriter::StepCsvWriter(const std::string& path, bool accumulator)
+    : accumulator_(accumulator) {
   file_ = std::fopen(path.c_str(), "w");
   if (file_ == nullptr) {
     throw std::runtime_error("cannot write the CSV '" + path + "': " + std::strerror(errno) +
@@ -256,15 +262,20 @@ StepCsvWriter::StepCsvWriter(const std::string& path) {
       "fuel_g,motor_cmd,motor_actual,motor_ceiling,pump_ratio,pressure_Pa,drivetrain_efficiency,"
       "efficiency,command_fresh,command_timed_out,torque_limited,idle_fuel,"
       "ecu_state,ecu_inactive_reason,ecu_command,ecu_optimum,ecu_predicted_efficiency,"
-      "ecu_predicted_conventional_efficiency,ecu_model_evaluations\n",
+      "ecu_predicted_conventional_efficiency,ecu_model_evaluations",
       file_);
+  std::fputs(accumulator_ ? ",soc,accumulator_pressure_Pa,regen_torque_Nm,engine_running,"
+                            "energy_mode,engine_stop_cmd,equivalence_factor,equivalent_fuel_g_s\n"
+                          : "\n",
+             file_);
 }
 
 StepCsvWriter::~StepCsvWriter() {
   if (file_ != nullptr) std::fclose(file_);
 }
 
-void StepCsvWriter::write(const plant::StepRecord& r, const control::Outputs<double>* e) {
+void StepCsvWriter::write(const plant::StepRecord& r, const control::Outputs<double>* e,
+                          const control::EnergyDecision<double>* energy) {
   std::fprintf(file_,
                "%llu,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%d,%.9g,%.9g,%.9g,"
                "%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%d,%d,%d,%d",
@@ -277,12 +288,25 @@ void StepCsvWriter::write(const plant::StepRecord& r, const control::Outputs<dou
                r.drivetrain_efficiency, r.efficiency, r.command_fresh ? 1 : 0,
                r.command_timed_out ? 1 : 0, r.torque_limited ? 1 : 0, r.idle_fuel ? 1 : 0);
   if (e != nullptr) {
-    std::fprintf(file_, ",%s,%s,%.9g,%.9g,%.9g,%.9g,%d\n", control::to_string(e->state),
+    std::fprintf(file_, ",%s,%s,%.9g,%.9g,%.9g,%.9g,%d", control::to_string(e->state),
                  control::to_string(e->inactive_reason), e->motor_displacement_command,
                  e->optimum_motor_displacement, e->predicted_overall_efficiency,
                  e->predicted_conventional_efficiency, e->model_evaluations);
   } else {
-    std::fputs(",,,,,,,\n", file_);
+    std::fputs(",,,,,,,", file_);
+  }
+  if (!accumulator_) {
+    std::fputs("\n", file_);
+    return;
+  }
+  std::fprintf(file_, ",%.9g,%.9g,%.9g,%d", r.soc, r.accumulator_pressure_Pa, r.regen_torque_Nm,
+               r.engine_running ? 1 : 0);
+  if (energy != nullptr) {
+    std::fprintf(file_, ",%s,%d,%.9g,%.9g\n", control::to_string(energy->mode),
+                 energy->engine_stop ? 1 : 0, energy->equivalence_factor,
+                 energy->equivalent_fuel_g_s);
+  } else {
+    std::fputs(",,,,\n", file_);
   }
 }
 

@@ -6,6 +6,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "hhv/control/energy_management.hpp"
 #include "hhv/control/signals.hpp"
 #include "plant/step_record.hpp"
 
@@ -36,15 +37,22 @@ std::string to_text(const EcuNodeResult& result);
 class StepCsvWriter {
  public:
   /// Creates `path` and writes the header. Throws std::runtime_error (one line) if it cannot.
-  explicit StepCsvWriter(const std::string& path);
+  /// `accumulator`: the accumulator mode's columns follow the default ones (soc,
+  /// accumulator_pressure_Pa, regen_torque_Nm, engine_running, energy_mode, engine_stop_cmd,
+  /// equivalence_factor, equivalent_fuel_g_s); without it the header is the default one.
+  explicit StepCsvWriter(const std::string& path, bool accumulator = false);
   StepCsvWriter(const StepCsvWriter&) = delete;
   StepCsvWriter& operator=(const StepCsvWriter&) = delete;
   ~StepCsvWriter();
 
-  void write(const plant::StepRecord& record, const control::Outputs<double>* ecu);
+  /// One row. `ecu`/`energy`: the controller's outputs and energy decision of this step, or
+  /// null when no controller ran in this process (empty cells).
+  void write(const plant::StepRecord& record, const control::Outputs<double>* ecu,
+             const control::EnergyDecision<double>* energy = nullptr);
 
  private:
   std::FILE* file_ = nullptr;
+  bool accumulator_ = false;
 };
 
 }  // namespace hhv::sim

@@ -3,8 +3,11 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <string>
 
+#include "hhv/control/controller.hpp"
 #include "hhv/control/energy_management.hpp"
+#include "hhv/model/accumulator_motor.hpp"
 #include "hhv/model/engine.hpp"
 #include "sim/closed_loop.hpp"
 #include "test_plant_support.hpp"
@@ -16,9 +19,17 @@ struct Fixture {
   AccumulatorCalibration<double> a{};
   hhv::model::Calibration<double> m{};
   hhv::model::BsfcPolynomial<double> bsfc = hhv::model::scaled_bsfc_polynomial(m);
+  // A fresh memory each call unless one is given: the engine has run for long (dwell over).
   EnergyDecision<double> at(double wheel_speed, double demand, double brake, double p, double soc,
-                            std::uint8_t gear = 2) const {
-    return energy_management_step(a, m, bsfc, wheel_speed, demand, brake, gear, p, soc);
+                            std::uint8_t gear = 2, EnergyMemory* memory = nullptr) const {
+    EnergyMemory fresh{};
+    fresh.steps_in_state = 100000;
+    return energy_management_step(a, m, bsfc, wheel_speed, demand, brake, gear, p, soc,
+                                  memory != nullptr ? *memory : fresh, 0.01);
+  }
+  double torque(double alpha, double p, double wheel_speed) const {
+    return hhv::model::accumulator_motor_wheel_torque_Nm(
+        m, a.motor, alpha, p, m.cvt_to_spur_ratio * m.differential_ratio * wheel_speed);
   }
 };
 
@@ -28,10 +39,9 @@ TEST(AccumulatorEcms, BrakingRegeneratesUpToTheDemandAndStopsWhenFull) {
   EXPECT_TRUE(small.regenerating);
   EXPECT_LT(small.alpha_m, 0.0);
   EXPECT_GT(small.alpha_m, -1.0);
-  // |α̂m| U / ηt = the brake demand (U = ½ ξ2 ξd P Vm).
-  const double unit = 0.5 * f.m.cvt_to_spur_ratio * f.m.differential_ratio * 200e5 *
-                      f.m.motor_max_displacement_m3_rad;
-  EXPECT_NEAR(-small.alpha_m * unit / f.a.motor_torque_efficiency, 50.0, 1e-9);
+  // |α̂m| U / ηt(Eq. 2.60) = the brake demand, to the bisection's resolution, never more.
+  EXPECT_NEAR(-f.torque(small.alpha_m, 200e5, 20.0), 50.0, 0.05);
+  EXPECT_LE(-f.torque(small.alpha_m, 200e5, 20.0), 50.0);
   EXPECT_EQ(f.at(20.0, -1500.0, 1500.0, 200e5, 0.5).alpha_m, -1.0);  // more than the motor takes
   EXPECT_EQ(f.at(20.0, -50.0, 50.0, 349e5, 0.99).alpha_m, 0.0);      // full: friction only
   EXPECT_EQ(f.at(80.0, -50.0, 50.0, 200e5, 0.5).alpha_m, 0.0);       // motor over 6000 rpm
@@ -50,11 +60,12 @@ TEST(AccumulatorEcms, DischargeFollowsTheStateOfChargeAndRespectsTheLimits) {
   EXPECT_LE(f.at(15.0, 250.0, 0.0, 121e5, 0.0).alpha_m, 0.0);
   // Never more motor torque than the demand.
   const auto d = f.at(15.0, 30.0, 0.0, 340e5, 1.0);
-  const double unit = 0.5 * f.m.cvt_to_spur_ratio * f.m.differential_ratio * 340e5 *
-                      f.m.motor_max_displacement_m3_rad;
-  EXPECT_LE(d.alpha_m * unit * f.a.motor_torque_efficiency, 30.0 + 1e-9);
-  // Standing still or neutral: nothing.
-  EXPECT_EQ(f.at(0.0, 250.0, 0.0, 300e5, 0.9).alpha_m, 0.0);
+  EXPECT_LE(f.torque(d.alpha_m, 340e5, 15.0), 30.0 + 1e-9);
+  // Standing still with no demand: no stroke, the engine stopped; neutral: nothing.
+  const auto standing = f.at(0.0, 0.0, 0.0, 300e5, 0.9);
+  EXPECT_EQ(standing.alpha_m, 0.0);
+  EXPECT_TRUE(standing.engine_stop);
+  EXPECT_EQ(standing.mode, EnergyMode::standing_engine_off);
   EXPECT_EQ(f.at(15.0, 250.0, 0.0, 300e5, 0.9, 0).alpha_m, 0.0);
   // Non-finite inputs give a finite command.
   EXPECT_TRUE(std::isfinite(f.at(15.0, std::nan(""), 0.0, 300e5, 0.9).alpha_m));
@@ -68,9 +79,13 @@ TEST(AccumulatorEcms, FloatAndDoubleAgree) {
   Fixture f;
   for (const double demand : {-400.0, -40.0, 60.0, 250.0, 500.0}) {
     const auto d = f.at(15.0, demand, demand < 0 ? -demand : 0.0, 250e5, 0.5);
+    EnergyMemory memory{};
+    memory.steps_in_state = 100000;
     const auto s = energy_management_step(af, mf, bf, 15.0f, static_cast<float>(demand),
                                           demand < 0 ? static_cast<float>(-demand) : 0.0f,
-                                          std::uint8_t{2}, 250e5f, 0.5f);
+                                          std::uint8_t{2}, 250e5f, 0.5f, memory, 0.01f);
+    EXPECT_EQ(s.engine_stop, d.engine_stop) << demand;
+    EXPECT_EQ(s.mode, d.mode) << demand;
     EXPECT_NEAR(s.alpha_m, d.alpha_m, 0.051) << demand;  // at most one grid step apart
   }
 }
@@ -78,10 +93,92 @@ TEST(AccumulatorEcms, FloatAndDoubleAgree) {
 TEST(AccumulatorController, BadCalibrationIsNamed) {
   ControllerCalibration<double> cal{};
   cal.accumulator.enabled = true;
-  cal.accumulator.motor_torque_efficiency = 1.5;
-  EXPECT_STREQ(invalid_calibration_field(cal), "accumulator.motor_torque_efficiency");
+  cal.accumulator.motor.constant_torque_efficiency = 1.5;
+  EXPECT_STREQ(invalid_calibration_field(cal), "accumulator.motor.constant_torque_efficiency");
+  cal.accumulator.motor.constant_torque_efficiency = 0.93;
+  cal.accumulator.engine_stop_horizon_s = 0.0;
+  EXPECT_STREQ(invalid_calibration_field(cal), "accumulator.engine_stop_horizon_s");
   cal.accumulator.enabled = false;
   EXPECT_EQ(invalid_calibration_field(cal), nullptr);
+}
+
+TEST(AccumulatorEcms, EngineStopsWhenTheMotorAloneIsCheaperAndRestartsWhenItCannot) {
+  Fixture f;
+  // Light demand, full accumulator: the motor alone, the engine stopped.
+  const auto light = f.at(8.0, 80.0, 0.0, 300e5, 0.9);
+  EXPECT_EQ(light.mode, EnergyMode::motor_only);
+  EXPECT_TRUE(light.engine_stop);
+  EXPECT_NEAR(f.torque(light.alpha_m, 300e5, 8.0), 80.0, 0.1);
+  // More than the motor gives at full stroke: the engine runs, whatever the charge.
+  EnergyMemory memory{};
+  memory.engine_stopped = true;  // stopped a step ago: the dwell does not hold it
+  const double full = f.torque(1.0, 300e5, 8.0);
+  const auto heavy = f.at(8.0, full * 1.5, 0.0, 300e5, 0.9, 2, &memory);
+  EXPECT_FALSE(heavy.engine_stop);
+  EXPECT_FALSE(memory.engine_stopped);
+  // Low charge: the engine is not stopped.
+  EXPECT_FALSE(f.at(8.0, 80.0, 0.0, 125e5, 0.1).engine_stop);
+  // Stop/start off: never.
+  Fixture g;
+  g.a.engine_stop_start = false;
+  EXPECT_FALSE(g.at(8.0, 80.0, 0.0, 300e5, 0.9).engine_stop);
+  EXPECT_FALSE(g.at(0.0, 0.0, 0.0, 300e5, 0.9).engine_stop);
+}
+
+TEST(AccumulatorEcms, RollingWithNothingToDoStopsTheEngineOnlyAfterTheBreakEvenIdle) {
+  Fixture f;
+  EnergyMemory memory{};
+  memory.steps_in_state = 100000;
+  // Coasting at speed: idle until the restart's fuel is burnt (0.51 g / 0.255 g/s = 2 s).
+  int steps_until_stop = 0;
+  for (int i = 0; i < 1000 && !f.at(15.0, 0.0, 0.0, 300e5, 0.9, 2, &memory).engine_stop; ++i) {
+    ++steps_until_stop;
+  }
+  EXPECT_EQ(steps_until_stop, 200);
+  // Once stopped, a light demand keeps it stopped through the dwell.
+  const auto next = f.at(15.0, 60.0, 0.0, 300e5, 0.9, 2, &memory);
+  EXPECT_TRUE(next.engine_stop);
+}
+
+TEST(AccumulatorEcms, TheStateOfChargeTargetFallsWithSpeed) {
+  Fixture f;
+  // Same SOC, faster vehicle: lower target, lower equivalence factor (the charge is cheaper).
+  EXPECT_LT(f.at(20.0, 100.0, 0.0, 250e5, 0.5).equivalence_factor,
+            f.at(5.0, 100.0, 0.0, 250e5, 0.5).equivalence_factor);
+}
+
+TEST(AccumulatorController, EcuEnergyAndTheEngineStopBitAreSentOnlyInTheMode) {
+  for (const bool enabled : {false, true}) {
+    struct Sent {
+      int energy = 0, command = 0, status = 0;
+    } sent;
+    PlatformHooks hooks{};
+    hooks.user = &sent;
+    hooks.transmit = [](void* user, const hhv::can::Frame& fr) {
+      auto* s = static_cast<Sent*>(user);
+      if (fr.id == hhv::can::ids::kEcuEnergy) ++s->energy;
+      if (fr.id == hhv::can::ids::kEcuCommand) ++s->command;
+      if (fr.id == hhv::can::ids::kEcuStatus) ++s->status;
+      return true;
+    };
+    ControllerCalibration<double> cal{};
+    cal.accumulator.enabled = enabled;
+    Controller<double> c(cal, hooks);
+    ASSERT_EQ(c.status(), ControllerStatus::ok);
+    for (int k = 0; k < 5; ++k) c.step(static_cast<std::uint64_t>(k) * 10000U);
+    EXPECT_EQ(sent.command, 5);
+    EXPECT_EQ(sent.status, 5);
+    EXPECT_EQ(sent.energy, enabled ? 5 : 0);
+    if (enabled) {
+      // Nothing received: PLANT_ACCUM times out and ECU_ENERGY says so; the engine runs.
+      hhv::can::EcuEnergy<double> e{};
+      ASSERT_EQ(hhv::can::decode(c.last_energy_frame(), e), hhv::can::Status::ok);
+      EXPECT_TRUE(e.flt_accum_timeout);
+      hhv::can::EcuCommand<double> cmd{};
+      ASSERT_EQ(hhv::can::decode(c.last_command_frame(), cmd), hhv::can::Status::ok);
+      EXPECT_FALSE(cmd.cmd_engine_stop);
+    }
+  }
 }
 
 class AccumulatorClosedLoop : public ::testing::TestWithParam<const char*> {};
@@ -103,11 +200,17 @@ TEST_P(AccumulatorClosedLoop, ChargeSustainingWithinLimitsAndEnergyCloses) {
   EXPECT_EQ(r.frames.e2e_errors, 0u);
   EXPECT_EQ(s.command_timeouts, 0u);
   EXPECT_LT(s.speed_error_max_mps, 1.0);
-  // Charge sustaining (docs/accumulator.md): the stated tolerance is 0.05 of SOC; the ECMS ends
-  // above it (regeneration exceeds what the idle-floored engine can use), so the difference is
-  // charged (credited) as fuel, and the uncorrected fuel must beat the baseline on its own.
+  // Charge sustaining (docs/accumulator.md): the stated tolerance is 0.05 of SOC. NYCC meets
+  // it; HWFET ends with a stop from 20 m/s after highway driving where the motor is declutched
+  // (over 6000 rpm) and cannot draw the accumulator down, so it ends full and the difference
+  // is charged (credited) as fuel; the uncorrected fuel must beat the baseline on its own.
   EXPECT_GE(s.soc_end, 0.0);
   EXPECT_LE(s.soc_end, 1.0);
+  if (std::string(GetParam()) == "nycccol.txt") {
+    EXPECT_NEAR(s.soc_end, s.soc_start, 0.05);
+  }
+  EXPECT_GT(s.engine_off_s, 0.0);
+  EXPECT_LE(s.engine_forced_starts, s.engine_starts);
   EXPECT_LT(s.fuel_g, r.baseline->fuel_g);
   const double lhv_J_per_g = options.plant.model.fuel_lhv_kWh_per_g * 3.6e6;
   const double delta_J = s.energy.accumulator_end_J - s.energy.accumulator_start_J;

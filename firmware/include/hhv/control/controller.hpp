@@ -34,6 +34,14 @@ static_assert(
         static_cast<int>(InactiveReason::degraded) ==
             static_cast<int>(hhv::can::InactiveReason::degraded),
     "InactiveReason must match the DBC's InactiveReason VAL_ table");
+#define HHV_SAME_ENERGY_MODE(name) \
+  (static_cast<int>(EnergyMode::name) == static_cast<int>(hhv::can::EnergyMode::name))
+static_assert(HHV_SAME_ENERGY_MODE(none) && HHV_SAME_ENERGY_MODE(engine_only) &&
+                  HHV_SAME_ENERGY_MODE(assist) && HHV_SAME_ENERGY_MODE(motor_only) &&
+                  HHV_SAME_ENERGY_MODE(engine_charging) && HHV_SAME_ENERGY_MODE(regenerating) &&
+                  HHV_SAME_ENERGY_MODE(standing_engine_off),
+              "EnergyMode must match the DBC's EnergyMode VAL_ table");
+#undef HHV_SAME_ENERGY_MODE
 
 /// What the platform gives the controller: a transmit function for one frame. `transmit`
 /// returns true if the frame was queued; it is called from step() only, twice per step.
@@ -94,8 +102,12 @@ const char* invalid_calibration_field(const ControllerCalibration<Real>& cal) no
       return "accumulator.min_pressure_Pa";
     }
     if (!non_negative(a.pressure_margin_Pa)) return "accumulator.pressure_margin_Pa";
-    if (!fraction(a.motor_volumetric_efficiency)) return "accumulator.motor_volumetric_efficiency";
-    if (!fraction(a.motor_torque_efficiency)) return "accumulator.motor_torque_efficiency";
+    if (!fraction(a.motor.constant_volumetric_efficiency)) {
+      return "accumulator.motor.constant_volumetric_efficiency";
+    }
+    if (!fraction(a.motor.constant_torque_efficiency)) {
+      return "accumulator.motor.constant_torque_efficiency";
+    }
     if (!positive(a.motor_max_speed_rad_s)) return "accumulator.motor_max_speed_rad_s";
     if (!non_negative(a.equivalence_min) || !(a.equivalence_max >= a.equivalence_min)) {
       return "accumulator.equivalence_min";
@@ -106,6 +118,12 @@ const char* invalid_calibration_field(const ControllerCalibration<Real>& cal) no
     if (!is_finite(a.soc_target)) return "accumulator.soc_target";
     if (!non_negative(a.idle_fuel_rate_g_s)) return "accumulator.idle_fuel_rate_g_s";
     if (!positive(a.rate_limit_per_s)) return "accumulator.rate_limit_per_s";
+    if (!is_finite(a.engine_stop_min_soc)) return "accumulator.engine_stop_min_soc";
+    if (!non_negative(a.regen_share)) return "accumulator.regen_share";
+    if (!positive(a.usable_energy_J)) return "accumulator.usable_energy_J";
+    if (!non_negative(a.restart_fuel_g)) return "accumulator.restart_fuel_g";
+    if (!positive(a.engine_stop_horizon_s)) return "accumulator.engine_stop_horizon_s";
+    if (!non_negative(a.engine_min_dwell_s)) return "accumulator.engine_min_dwell_s";
   }
   return nullptr;
 }
@@ -217,6 +235,7 @@ class Controller {
         break;
       }
       case hhv::can::ids::kEcuCommand:
+      case hhv::can::ids::kEcuEnergy:
       case hhv::can::ids::kEcuStatus:
         result = FrameResult::ignored;
         count_up(ignored_frames_);
@@ -253,6 +272,7 @@ class Controller {
       energy_management(now_us);
     }
     transmit_command();
+    if (cal_.accumulator.enabled) transmit_energy();
     transmit_status();
     sync_pending_ = false;
     refresh_counters();
@@ -284,6 +304,8 @@ class Controller {
   bool sync_pending() const noexcept { return sync_pending_; }
   /// The ECU_COMMAND frame of the latest step (dlc 0 before the first). Cost: O(1).
   const hhv::can::Frame& last_command_frame() const noexcept { return command_frame_; }
+  /// The ECU_ENERGY frame of the latest step (accumulator mode; dlc 0 before). Cost: O(1).
+  const hhv::can::Frame& last_energy_frame() const noexcept { return energy_frame_; }
   /// The ECU_STATUS frame of the latest step (dlc 0 before the first). Cost: O(1).
   const hhv::can::Frame& last_status_frame() const noexcept { return status_frame_; }
 
@@ -301,11 +323,22 @@ class Controller {
       energy_decision_ = energy_management_step(
           cal_.accumulator, cal_.model, bsfc_, inputs_.wheel_speed_rad_s,
           inputs_.wheel_torque_demand_Nm, brake_demand_Nm_, inputs_.gear, accum_pressure_Pa_,
-          accum_soc_);
+          accum_soc_, energy_memory_, cal_.step_period_s);
       target = energy_decision_.alpha_m;
       rate = cal_.accumulator.rate_limit_per_s;
+      // The state ECU_STATUS reports is the energy management's: ACTIVE while it commands the
+      // motor or stops the engine, STANDBY otherwise (the core's power-split reason is moot).
+      const bool acting = energy_decision_.mode != EnergyMode::none &&
+                          energy_decision_.mode != EnergyMode::engine_only;
+      outputs_.state = acting ? State::active : State::standby;
+      if (acting) {
+        outputs_.inactive_reason = InactiveReason::none;
+      } else if (outputs_.inactive_reason == InactiveReason::none) {
+        outputs_.inactive_reason = InactiveReason::no_gain;
+      }
     } else {
-      energy_decision_ = EnergyDecision<Real>{};
+      energy_decision_ = EnergyDecision<Real>{};  // the engine runs (CmdEngineStop = 0)
+      energy_memory_ = EnergyMemory{};
     }
     if (!is_finite(target)) target = Real(0);
     const Real max_step = rate * cal_.step_period_s;
@@ -338,6 +371,7 @@ class Controller {
     m.cmd_valid = outputs_.command_valid;
     m.cmd_motor_displacement = outputs_.motor_displacement_command;
     m.cmd_step_echo = static_cast<std::uint16_t>(last_sync_step_ & 0xFFFFU);
+    m.cmd_engine_stop = cal_.accumulator.enabled && energy_decision_.engine_stop;
     m.alive_counter = command_counter_;
     hhv::can::Frame f{};
     if (hhv::can::encode(m, f) != hhv::can::Status::ok) {
@@ -347,6 +381,32 @@ class Controller {
     command_frame_ = f;
     command_counter_ = hhv::can::e2e::next_counter(command_counter_);
     send(f);
+  }
+
+  /// The accumulator mode: encodes this step's ECU_ENERGY (the energy management's mode,
+  /// equivalence factor and cost, PLANT_ACCUM's fault flags) and sends it; a codec refusal is
+  /// counted and nothing is sent. Returns nothing. Cost: one encode (9 CRC look-ups).
+  void transmit_energy() noexcept {
+    hhv::can::EcuEnergy<Real> m{};
+    m.energy_mode = static_cast<hhv::can::EnergyMode>(energy_decision_.mode);
+    const std::uint8_t f = accum_validity_[0].faults;
+    m.flt_accum_timeout = (f & fault::kTimeout) != 0U;
+    m.flt_accum_crc = (f & fault::kCrc) != 0U;
+    m.flt_accum_counter = (f & fault::kCounter) != 0U;
+    m.flt_accum_dlc = (f & fault::kDlc) != 0U;
+    m.flt_accum_range = (f & fault::kRange) != 0U;
+    m.equivalence_factor = clamp_finite(energy_decision_.equivalence_factor, Real(0), Real(60));
+    m.equivalent_fuel_rate_g_s =
+        clamp_finite(energy_decision_.equivalent_fuel_g_s, Real(0), Real(60));
+    m.alive_counter = energy_counter_;
+    hhv::can::Frame out{};
+    if (hhv::can::encode(m, out) != hhv::can::Status::ok) {
+      count_up(encode_failures_);
+      return;
+    }
+    energy_frame_ = out;
+    energy_counter_ = hhv::can::e2e::next_counter(energy_counter_);
+    send(out);
   }
 
   /// Encodes this step's ECU_STATUS from the outputs (1:1) and sends it; a codec refusal is
@@ -446,6 +506,9 @@ class Controller {
   Real accum_soc_ = Real(0);                 ///< freshest valid AccumSoc
   Real brake_demand_Nm_ = Real(0);           ///< freshest valid BrakeTorqueDemand, N·m
   Real accum_command_ = Real(0);             ///< the rate-limited signed command
+  EnergyMemory energy_memory_{};             ///< engine stop/start dwell
+  std::uint8_t energy_counter_ = 0;          ///< ECU_ENERGY alive counter
+  hhv::can::Frame energy_frame_{};           ///< ECU_ENERGY of the latest step
   EnergyDecision<Real> energy_decision_{};   ///< of the latest step
 };
 

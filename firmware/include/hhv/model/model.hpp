@@ -2,6 +2,7 @@
 // templated on the scalar type (float on the ECU, double on the host). Include this one header.
 #pragma once
 
+#include "accumulator_motor.hpp"
 #include "calibration.hpp"
 #include "cvt_limits.hpp"
 #include "drivetrain.hpp"
