@@ -25,6 +25,9 @@ struct AccumulatorParams {
   /// The motor's efficiencies working from or into the accumulator: Eq. 2.60 with the thesis'
   /// motor coefficients at the accumulator's pressure (default), or constants (a what-if).
   hhv::model::AccumulatorMotorParams<double> motor{};
+  /// The engine may be stopped and restarted (a stop/start starter); false: it always runs
+  /// (a what-if: the accumulator's share of the gain without stop/start).
+  bool engine_stop_start = true;
   /// Charge correction of the fuel: a stored-energy difference ΔE counts as ΔE / (this × LHV)
   /// grams of fuel (a stated mean engine efficiency, brake power over fuel power, of the
   /// Ranger's 4.0 L V6 at its loaded points in the cycles).

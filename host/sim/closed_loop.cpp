@@ -152,7 +152,7 @@ LoopResult run_loop(const Cycle& cycle, const LoopOptions& options, LoopSetup se
   if (setup.ecu_bus != nullptr && options.controller != ControllerMode::off) {
     ecu = std::make_unique<EcuNode>(
         with_accumulator(ecu_calibration(algorithm_of(options.controller), period_s),
-                         options.plant.accumulator),
+                         options.plant),
         *setup.ecu_bus);
   }
   // The plant waits for the controller only on a real bus with a controller somewhere.
@@ -329,17 +329,19 @@ const char* to_string(ControllerMode mode) {
 }
 
 control::ControllerCalibration<double> with_accumulator(control::ControllerCalibration<double> cal,
-                                                        const plant::AccumulatorParams& plant) {
-  if (!plant.enabled) return cal;
+                                                        const plant::PlantCalibration& plant) {
+  const plant::AccumulatorParams& acc = plant.accumulator;
+  if (!acc.enabled) return cal;
   control::AccumulatorCalibration<double>& a = cal.accumulator;
   a.enabled = true;
-  a.min_pressure_Pa = plant.min_pressure_Pa;  // the plant's sizing: one source of truth
-  a.max_pressure_Pa = plant.max_pressure_Pa;
-  a.motor = plant.motor;
-  a.usable_energy_J = plant::Accumulator(plant).usable_energy_J();
-  a.motor_max_speed_rad_s = plant::CvtLimitParams{}.motor_max_speed_rad_s;
-  a.idle_fuel_rate_g_s = plant::EngineParams{}.idle_fuel_rate_g_s;
-  a.restart_fuel_g = plant::EngineParams{}.restart_fuel_idle_s * a.idle_fuel_rate_g_s;
+  a.min_pressure_Pa = acc.min_pressure_Pa;  // the plant's sizing: one source of truth
+  a.max_pressure_Pa = acc.max_pressure_Pa;
+  a.motor = acc.motor;
+  a.usable_energy_J = plant::Accumulator(acc).usable_energy_J();
+  a.motor_max_speed_rad_s = plant.cvt_limits.motor_max_speed_rad_s;
+  a.idle_fuel_rate_g_s = plant.engine.idle_fuel_rate_g_s;
+  a.restart_fuel_g = plant.engine.restart_fuel_idle_s * plant.engine.idle_fuel_rate_g_s;
+  a.engine_stop_start = acc.engine_stop_start;
   return cal;
 }
 
@@ -391,10 +393,10 @@ EcuNodeResult run_ecu_node(const EcuNodeOptions& options, can::Bus& raw_bus) {
     traced = std::make_unique<can::TracingBus>(raw_bus, *log, &realtime_us);
     bus = traced.get();
   }
-  plant::AccumulatorParams accumulator{};
-  accumulator.enabled = options.accumulator;
+  plant::PlantCalibration paired = options.paired_plant;
+  paired.accumulator.enabled = options.accumulator;
   EcuNode ecu(with_accumulator(ecu_calibration(options.algorithm, options.control_period_s),
-                               accumulator),
+                               paired),
               *bus);
   const std::uint64_t period_us = period_us_of(options.control_period_s);
   const auto idle_us = static_cast<std::uint64_t>(std::llround(options.idle_timeout_s * 1e6));

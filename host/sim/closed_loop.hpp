@@ -100,10 +100,12 @@ LoopResult run_plant_node(const Cycle& cycle, const LoopOptions& options, can::B
 /// The same plant and cycle with no controller and no bus: the conventional vehicle.
 plant::PlantSummary run_baseline(const Cycle& cycle, plant::PlantCalibration calibration);
 
-/// `cal` with the accumulator mode switched on when `plant.enabled`, its limits and motor
-/// efficiencies copied from the plant's sizing (docs/accumulator.md); unchanged otherwise.
+/// `cal` with the accumulator mode switched on when `plant.accumulator.enabled`, the values the
+/// controller must share with the plant copied from it (docs/accumulator.md: pressure limits,
+/// usable energy, motor efficiencies, motor speed limit, idle and restart fuel, stop/start);
+/// unchanged otherwise.
 control::ControllerCalibration<double> with_accumulator(control::ControllerCalibration<double> cal,
-                                                        const plant::AccumulatorParams& plant);
+                                                        const plant::PlantCalibration& plant);
 
 /// Options of the controller alone (`hhv ecu`).
 struct EcuNodeOptions {
@@ -117,6 +119,9 @@ struct EcuNodeOptions {
   std::string trace_path;
   /// The accumulator mode (`hhv ecu --accumulator`): PLANT_ACCUM supervised, signed α̂m.
   bool accumulator = false;
+  /// The plant this controller is paired with: its accumulator sizing, motor model, engine
+  /// (with_accumulator copies what the controller must share; `accumulator` switches it on).
+  plant::PlantCalibration paired_plant{};
 };
 
 /// What `hhv ecu` reports.

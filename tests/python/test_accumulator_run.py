@@ -78,3 +78,62 @@ def test_bad_accumulator_flag_value_is_one_line(tmp_path):
                        capture_output=True, text=True, timeout=60)
     assert r.returncode != 0
     assert "Traceback" not in r.stderr and "terminate called" not in r.stderr
+
+
+def test_ecu_energy_and_engine_stop_decode_and_agree_with_the_plant(tmp_path):
+    """ECU_ENERGY (0x150) is sent once per step in the accumulator mode only, after ECU_COMMAND
+    and before ECU_STATUS; its E2E is valid; CmdEngineStop in ECU_COMMAND is set only while the
+    energy management says the engine may stop, and the engine really stops (JSON)."""
+    db = cantools.database.load_file(str(DBC))
+    energy = db.get_message_by_name("ECU_ENERGY")
+    command = db.get_message_by_name("ECU_COMMAND")
+    default_result, default_frames = run(tmp_path)
+    assert not any(m.arbitration_id == 0x150 for m in default_frames)
+    assert all(not command.decode(bytes(m.data))["CmdEngineStop"]
+               for m in default_frames if m.arbitration_id == 0x090)
+    result, frames = run(tmp_path, "--accumulator")
+    ours = [m for m in frames if m.arbitration_id == 0x150]
+    commands = [m for m in frames if m.arbitration_id == 0x090]
+    assert len(ours) == len(commands) == result["steps"]
+    modes = set()
+    previous = None
+    for e, c in zip(ours, commands):
+        values = energy.decode(bytes(e.data), decode_choices=False)
+        assert values["EnergyCrc"] == crc8(bytes([0x03, 0x12]) + bytes(e.data[1:]))
+        if previous is not None:
+            assert values["EnergyAliveCounter"] == (previous + 1) % 16
+        previous = values["EnergyAliveCounter"]
+        assert not any(values[f"FltAccum{k}"] for k in ("Timeout", "Crc", "Counter", "Dlc", "Range"))
+        stop = command.decode(bytes(c.data))["CmdEngineStop"]
+        modes.add(values["EnergyMode"])
+        # The engine may stop only in the modes that say so.
+        if stop:
+            assert values["EnergyMode"] in (3, 5, 6), values
+    assert {5, 6} <= modes, f"no regeneration or standstill stop on ECE15: {modes}"
+    assert result["accumulator"]["engine_off_s"] > 0.0
+    # Order within a step: ECU_COMMAND, ECU_ENERGY, ECU_STATUS.
+    ecu = [m.arbitration_id for m in frames if m.arbitration_id in (0x090, 0x150, 0x190)][:3]
+    assert ecu == [0x090, 0x150, 0x190]
+
+
+def test_what_if_options_change_the_result_and_need_the_mode(tmp_path):
+    """--no-stop-start keeps the engine running; --accumulator-motor constant loses less in the
+    motor; each is refused in one line without --accumulator."""
+    base, _ = run(tmp_path, "--accumulator")
+    no_stop, _ = run(tmp_path, "--accumulator", "--no-stop-start")
+    constant, _ = run(tmp_path, "--accumulator", "--accumulator-motor", "constant")
+    assert no_stop["accumulator"]["engine_off_s"] == 0.0
+    assert no_stop["accumulator"]["engine_starts"] == 0
+    assert no_stop["fuel_g"] > base["fuel_g"]
+    assert constant["accumulator"]["hydraulic_loss_J"] < base["accumulator"]["hydraulic_loss_J"]
+    for extra in (["--no-stop-start"], ["--accumulator-motor", "constant"],
+                  ["--restart-fuel-idle-s", "1"]):
+        r = subprocess.run([str(HHV), "run", "--no-progress", *extra],
+                           capture_output=True, text=True, timeout=60)
+        assert r.returncode != 0
+        lines = [line for line in r.stderr.splitlines() if line.strip()]
+        assert len(lines) >= 1 and "accumulator" in r.stderr, r.stderr
+        assert "Traceback" not in r.stderr and "terminate called" not in r.stderr
+    r = subprocess.run([str(HHV), "run", "--accumulator", "--accumulator-motor", "ideal"],
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode != 0 and "accumulator-motor" in r.stderr

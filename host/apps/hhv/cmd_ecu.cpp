@@ -42,7 +42,7 @@ Command add_ecu_command(CLI::App& app) {
       ->capture_default_str();
   add_trace_option(*sub, opt->trace, "Write every frame sent and received to a candump log");
   add_json_flag(*sub, opt->json);
-  add_accumulator_flag(*sub, opt->accumulator);
+  add_accumulator_options(*sub, *opt);
   // Test hook: stop answering from this simulation time on (a controller that goes silent).
   sub->add_option("--silent-after-s", opt->silent_after_s)->group("");
   return {sub, [opt]() {
@@ -59,6 +59,7 @@ Command add_ecu_command(CLI::App& app) {
             options.idle_timeout_s = opt->idle_timeout_s;
             options.trace_path = opt->trace;
             options.accumulator = opt->accumulator;
+            apply_accumulator_options(*opt, options.paired_plant);
             if (opt->silent_after_s >= 0.0) options.silent_after_s = opt->silent_after_s;
             return report_failures([&]() {
               can::SocketCanBus bus(opt->bus);

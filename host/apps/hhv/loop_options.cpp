@@ -49,13 +49,38 @@ CLI::Option* add_accumulator_flag(CLI::App& sub, bool& accumulator) {
       "Hydraulic accumulator and regenerative braking (docs/accumulator.md); off by default");
 }
 
+void add_accumulator_options(CLI::App& sub, NodeCli& cli) {
+  CLI::Option* accumulator = add_accumulator_flag(sub, cli.accumulator);
+  sub.add_option("--accumulator-motor", cli.accumulator_motor,
+                 "The motor's efficiencies on the accumulator: eq2.60 (the thesis' unit) or "
+                 "constant (0.93 torque, 0.95 volumetric)")
+      ->check(CLI::IsMember({"eq2.60", "constant"}))
+      ->needs(accumulator)
+      ->capture_default_str();
+  sub.add_flag("--no-stop-start", cli.no_stop_start,
+               "The engine never stops (the accumulator's gain without stop/start)")
+      ->needs(accumulator);
+  sub.add_option("--restart-fuel-idle-s", cli.restart_fuel_idle_s,
+                 "Fuel of one engine restart, in seconds of idle fuel")
+      ->check(finite_between(0.0, 600.0, true))
+      ->needs(accumulator)
+      ->capture_default_str();
+}
+
+void apply_accumulator_options(const NodeCli& cli, plant::PlantCalibration& plant) {
+  plant.accumulator.enabled = cli.accumulator;
+  plant.accumulator.motor.use_eq_2_60 = cli.accumulator_motor != "constant";
+  plant.accumulator.engine_stop_start = !cli.no_stop_start;
+  plant.engine.restart_fuel_idle_s = cli.restart_fuel_idle_s;
+}
+
 void add_plant_side_outputs(CLI::App& sub, PlantSideCli& cli, const PlantSideHelp& help) {
   add_trace_option(sub, cli.trace, help.trace);
   sub.add_option("--csv", cli.csv, "Write one row per control step to this CSV file");
   add_json_flag(sub, cli.json);
   sub.add_flag("--no-baseline", cli.no_baseline, help.no_baseline);
   sub.add_flag("--no-progress", cli.no_progress, "No progress line on the terminal");
-  add_accumulator_flag(sub, cli.accumulator);
+  add_accumulator_options(sub, cli);
 }
 
 sim::LoopOptions loop_options_from(const PlantSideCli& cli, sim::ControllerMode controller) {
@@ -66,7 +91,7 @@ sim::LoopOptions loop_options_from(const PlantSideCli& cli, sim::ControllerMode 
   options.csv_path = cli.csv;
   options.run_baseline = !cli.no_baseline;
   options.progress = !cli.no_progress;
-  options.plant.accumulator.enabled = cli.accumulator;
+  apply_accumulator_options(cli, options.plant);
   options.ecu_timeout =
       std::chrono::microseconds(static_cast<std::int64_t>(cli.ecu_timeout_ms * 1000.0));
   return options;

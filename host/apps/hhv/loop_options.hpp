@@ -15,6 +15,10 @@ struct NodeCli {
   std::string trace;              ///< --trace: candump log path, "" = none
   bool json = false;              ///< --json
   bool accumulator = false;       ///< --accumulator
+  /// --accumulator-motor: eq2.60 (the thesis' unit) or constant (0.93 / 0.95, a what-if)
+  std::string accumulator_motor = "eq2.60";
+  bool no_stop_start = false;     ///< --no-stop-start: the engine always runs (a what-if)
+  double restart_fuel_idle_s = 2.0;  ///< --restart-fuel-idle-s: a restart's fuel, s of idle
 };
 
 /// The values of the options of the plant side (`hhv run`, `hhv plant`), with their defaults.
@@ -56,8 +60,18 @@ CLI::Option* add_json_flag(CLI::App& sub, bool& json);
 /// Registers --accumulator. Returns the option; costs one allocation.
 CLI::Option* add_accumulator_flag(CLI::App& sub, bool& accumulator);
 
+/// Registers --accumulator and its what-ifs (--accumulator-motor, --no-stop-start,
+/// --restart-fuel-idle-s; each needs --accumulator) into `cli`. Returns nothing; costs four
+/// allocations.
+void add_accumulator_options(CLI::App& sub, NodeCli& cli);
+
+/// The accumulator options of `cli` applied to the plant calibration `plant` (which the ECU
+/// side pairs with too). Returns nothing; costs O(1).
+void apply_accumulator_options(const NodeCli& cli, plant::PlantCalibration& plant);
+
 /// Registers, in this order, --trace, --csv, --json, --no-baseline, --no-progress and
-/// --accumulator of a plant-side command into `cli`. Returns nothing; costs six allocations.
+/// --accumulator (with its what-ifs) of a plant-side command into `cli`. Returns nothing;
+/// costs nine allocations.
 void add_plant_side_outputs(CLI::App& sub, PlantSideCli& cli, const PlantSideHelp& help);
 
 /// The loop's options from the plant side's values and the controller mode: mode, trace and CSV

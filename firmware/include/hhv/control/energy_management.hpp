@@ -221,8 +221,9 @@ EnergyDecision<Real> energy_management_step(const AccumulatorCalibration<Real>& 
   };
   // Cost of one engine-running candidate; a negative value means infeasible.
   auto cost = [&](Real alpha) -> Real {
-    const Real hyd_Nm =
-        hhv::model::accumulator_motor_wheel_torque_Nm(m, a.motor, alpha, pressure_Pa, motor_speed);
+    const hhv::model::AccumulatorMotorPoint<Real> motor =
+        hhv::model::accumulator_motor_point(m, a.motor, alpha, pressure_Pa, motor_speed);
+    const Real hyd_Nm = motor.wheel_torque_Nm;
     if (hyd_Nm > wheel_torque_demand_Nm) return Real(-1);  // more than asked: never
     const Real engine_torque = (wheel_torque_demand_Nm - hyd_Nm) * two_over_xi;  // Eq. 2.40
     if (engine_torque > wot_Nm) return Real(-1);
@@ -230,7 +231,7 @@ EnergyDecision<Real> energy_management_step(const AccumulatorCalibration<Real>& 
     Real fuel = hhv::model::bsfc_g_per_kWh(bsfc, engine_speed, engine_torque) * engine_power *
                 Real(1.0 / 3.6e6);  // Eq. 2.56
     if (!(fuel > a.idle_fuel_rate_g_s)) fuel = a.idle_fuel_rate_g_s;
-    const Real eq = fuel + (alpha != Real(0) ? accumulator_cost(alpha) : Real(0));
+    const Real eq = fuel + s * pressure_Pa * motor.flow_out_m3_s / lhv_J_per_g;
     return eq > Real(0) ? eq : Real(0);
   };
 

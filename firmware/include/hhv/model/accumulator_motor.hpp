@@ -90,6 +90,28 @@ Real accumulator_motor_flow_out_m3_s(const Calibration<Real>& cal,
   return alpha > Real(0) ? ideal / e.volumetric : ideal * e.volumetric;
 }
 
+/// The motor's wheel torque and flow at one stroke (one efficiency evaluation for both).
+template <typename Real>
+struct AccumulatorMotorPoint {
+  Real wheel_torque_Nm;  ///< as accumulator_motor_wheel_torque_Nm
+  Real flow_out_m3_s;    ///< as accumulator_motor_flow_out_m3_s
+};
+
+/// accumulator_motor_wheel_torque_Nm and accumulator_motor_flow_out_m3_s at once.
+/// Cost: one efficiency evaluation.
+template <typename Real>
+AccumulatorMotorPoint<Real> accumulator_motor_point(const Calibration<Real>& cal,
+                                                    const AccumulatorMotorParams<Real>& mp,
+                                                    Real alpha, Real pressure_Pa,
+                                                    Real motor_speed_rad_s) noexcept {
+  const MotorEfficiencies<Real> e =
+      accumulator_motor_efficiencies(cal, mp, alpha, pressure_Pa, motor_speed_rad_s);
+  const Real torque = alpha * accumulator_motor_unit_torque_Nm(cal, pressure_Pa);
+  const Real flow = cal.motor_max_displacement_m3_rad * alpha * motor_speed_rad_s;
+  return alpha > Real(0) ? AccumulatorMotorPoint<Real>{torque * e.torque, flow / e.volumetric}
+                         : AccumulatorMotorPoint<Real>{torque / e.torque, flow * e.volumetric};
+}
+
 /// Number of halvings accumulator_motor_alpha_for_torque does: the stroke to 2^-24 (float's
 /// resolution).
 inline constexpr int kAccumulatorMotorBisections = 24;
