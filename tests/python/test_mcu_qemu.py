@@ -9,8 +9,8 @@ host float vs host double, relative 1e-3 (float is good enough for the ECU; meas
 wherever |g| exceeds the absolute floor. Controller runs: rx results, states, reasons, validity,
 and in the accumulator mode the regeneration flag and PLANT_ACCUM's counters exactly; commands
 and the energy management's target alpha_m within 1e-3; its equivalence factor and equivalent
-fuel rate within the relative tolerances above (measured: MCU and host float bit-identical,
-float vs double within 7e-7 relative).
+fuel rate within the relative tolerances above (measured: MCU vs host float within 2e-7
+relative, float vs double within 1.5e-6 relative).
 """
 import math
 import os
