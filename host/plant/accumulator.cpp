@@ -27,8 +27,11 @@ void Plant::advance_accumulator() {
   const double t0 = static_cast<double>(step_index_) * cal_.control_period_s;
   const double motor_per_wheel = m.cvt_to_spur_ratio * m.differential_ratio;  // ω2/ωw, Eq. 2.61
   const hhv::model::AccumulatorMotorParams<double>& mp = ap.motor;
-  // Below this the residual demand is the motor's bisection round-off, not the engine's (N·m).
+  // The motor's stroke for a torque to round-off (2^-40), and below kEngineNeededNm the
+  // residual demand is that round-off, not the engine's (N·m).
+  constexpr int kStrokeHalvings = 40;
   constexpr double kEngineNeededNm = 1e-3;
+  constexpr double kStopShare = 0.02;
 
   double max_wheel_torque = 0.0, ceiling_hi = 1.0, regen_Nm = 0.0, friction_Nm = 0.0;
   EngineState engine_state = engine_.state();
@@ -65,7 +68,7 @@ void Plant::advance_accumulator() {
         hhv::model::accumulator_motor_wheel_torque_Nm(m, mp, a, p, motor_speed0);
     max_wheel_torque = std::max(0.0, mech_max + hyd_cmd_Nm);
     drv = driver_.step(dt_s_, ref, v0, max_wheel_torque);
-    const double drive_Nm = std::max(0.0, drv.torque_request_Nm);
+    double drive_Nm = std::max(0.0, drv.torque_request_Nm);
     const double brake_Nm = std::max(0.0, -drv.torque_request_Nm);
 
     // The split. Braking: the motor (α̂m < 0) takes up to the whole brake demand, no motoring.
@@ -75,11 +78,13 @@ void Plant::advance_accumulator() {
     if (brake_Nm > 0.0) {
       a_eff = std::min(a, 0.0);
       if (-hhv::model::accumulator_motor_wheel_torque_Nm(m, mp, a_eff, p, motor_speed0) > brake_Nm)
-        a_eff = hhv::model::accumulator_motor_alpha_for_torque(m, mp, -brake_Nm, p, motor_speed0);
+        a_eff = hhv::model::accumulator_motor_alpha_for_torque(m, mp, -brake_Nm, p, motor_speed0,
+                                                               kStrokeHalvings);
     } else if (drive_Nm > 0.0) {
       a_eff = a;
       if (hhv::model::accumulator_motor_wheel_torque_Nm(m, mp, a_eff, p, motor_speed0) > drive_Nm)
-        a_eff = hhv::model::accumulator_motor_alpha_for_torque(m, mp, drive_Nm, p, motor_speed0);
+        a_eff = hhv::model::accumulator_motor_alpha_for_torque(m, mp, drive_Nm, p, motor_speed0,
+                                                               kStrokeHalvings);
     }
     // Flow out of the accumulator this step (Eq. 2.30 with the motor's speed): never past the
     // working range, so p_min ≤ p ≤ p_max holds exactly.
@@ -101,12 +106,15 @@ void Plant::advance_accumulator() {
     // command) and the motor meets the whole demand; otherwise it runs. Held off, it restarts
     // against the ECU's wish (counted as forced) only when the driver asks for more than the
     // motor gives at full stroke (or at the accumulator's limit).
-    const bool engine_needed = engine_wheel_Nm > kEngineNeededNm;
+    // A running engine stops when the motor carries all but kStopShare of the demand (the
+    // ECU's stroke is quantised on the bus); the driver then gets what the motor gives.
+    const bool engine_needed =
+        engine_wheel_Nm > std::max(kEngineNeededNm, kStopShare * drive_Nm);
     const bool motor_at_most = a >= 1.0 || !can_draw;
     const bool forced = held_off && drv.saturated_high && motor_at_most;
     const bool stop = cmd.engine_stop && (held_off ? !forced : !engine_needed);
-    if (stop && drive_Nm > 0.0) {  // the motor alone: the round-off residual is the motor's
-      hyd_Nm = drive_Nm;
+    if (stop && drive_Nm > 0.0) {  // the motor alone
+      drive_Nm = std::max(0.0, hyd_Nm);
       engine_wheel_Nm = 0.0;
     }
     if (forced) ++engine_forced_starts_;

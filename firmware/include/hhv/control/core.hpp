@@ -141,6 +141,10 @@ void core_step(const ControllerCalibration<Real>& cal, const hhv::model::BsfcPol
     out.inactive_reason = InactiveReason::decelerating;
   } else if (in.gear < 1U || in.gear > 5U) {
     out.inactive_reason = InactiveReason::constraint;  // neutral: no mechanical path to split
+  } else if (cal.accumulator.enabled) {
+    // The accumulator mode drives the motor from the accumulator (energy_management.hpp), not
+    // the power split: no optimiser, no prediction (docs/accumulator.md).
+    out.inactive_reason = InactiveReason::no_gain;
   } else {
     const Real xi = hhv::model::gear_ratio(cal.model, static_cast<int>(in.gear));
     choice = cal.algorithm == Algorithm::thesis

@@ -239,10 +239,8 @@ EnergyDecision<Real> energy_management_step(const AccumulatorCalibration<Real>& 
   const Real alone = can_draw ? hhv::model::accumulator_motor_alpha_for_torque(
                                     m, a.motor, wheel_torque_demand_Nm, pressure_Pa, motor_speed)
                               : Real(0);
-  const bool alone_ok =
-      can_draw && alone > Real(0) && alone < Real(1) &&
-      hhv::model::accumulator_motor_wheel_torque_Nm(m, a.motor, alone, pressure_Pa, motor_speed) >=
-          wheel_torque_demand_Nm * Real(0.999);
+  // The solve returns exactly 1 when full stroke falls short: below 1 the motor can.
+  const bool alone_ok = can_draw && alone > Real(0) && alone < Real(1);
 
   Real best_alpha = Real(0);
   Real best = cost(Real(0));

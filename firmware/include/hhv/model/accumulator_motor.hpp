@@ -112,18 +112,23 @@ AccumulatorMotorPoint<Real> accumulator_motor_point(const Calibration<Real>& cal
                          : AccumulatorMotorPoint<Real>{torque / e.torque, flow * e.volumetric};
 }
 
-/// Number of halvings accumulator_motor_alpha_for_torque does: the stroke to 2^-24 (float's
-/// resolution).
-inline constexpr int kAccumulatorMotorBisections = 24;
+/// Default number of halvings of accumulator_motor_alpha_for_torque: the stroke to 2^-14 =
+/// 6.1e-5, finer than CmdMotorDisplacement's 1e-4 on the bus (the controller's use). The plant
+/// asks for more (its torque balance wants the stroke to round-off).
+inline constexpr int kAccumulatorMotorBisections = 14;
 
 /// The stroke at which the motor gives the signed per-wheel torque `torque_Nm`, by bisection on
 /// [0, ±1] (the torque grows with the stroke at fixed pressure and speed). Returns the bracket's
 /// inner end, so |torque(result)| ≤ |torque_Nm|; ±1 when even full stroke gives less; 0 for 0 or
-/// a non-finite request. Cost: kAccumulatorMotorBisections + 1 torque evaluations.
+/// a non-finite request. `halvings` is clamped to [1, 60]. Cost: halvings + 1 torque
+/// evaluations.
 template <typename Real>
 Real accumulator_motor_alpha_for_torque(const Calibration<Real>& cal,
                                         const AccumulatorMotorParams<Real>& mp, Real torque_Nm,
-                                        Real pressure_Pa, Real motor_speed_rad_s) noexcept {
+                                        Real pressure_Pa, Real motor_speed_rad_s,
+                                        int halvings = kAccumulatorMotorBisections) noexcept {
+  if (halvings < 1) halvings = 1;
+  if (halvings > 60) halvings = 60;
   if (!(torque_Nm == torque_Nm) || torque_Nm == Real(0)) return Real(0);
   const Real sign = torque_Nm > Real(0) ? Real(1) : Real(-1);
   const Real want = torque_Nm * sign;
@@ -132,7 +137,7 @@ Real accumulator_motor_alpha_for_torque(const Calibration<Real>& cal,
       want)
     return sign;
   Real lo = Real(0), hi = Real(1);
-  for (int i = 0; i < kAccumulatorMotorBisections; ++i) {
+  for (int i = 0; i < halvings; ++i) {
     const Real mid = Real(0.5) * (lo + hi);
     if (accumulator_motor_wheel_torque_Nm(cal, mp, mid * sign, pressure_Pa, motor_speed_rad_s) *
             sign >
