@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
 # Writes a vector for the vector runner (docs/mcu.md): `eval`/`optimise` records from an EPA
-# drive cycle (mph x 0.45, backward differences, as Appendix B) or controller frames and steps.
+# drive cycle (mph x 0.45, backward differences, as Appendix B) or controller frames and steps
+# (default or accumulator mode).
 """Make an input vector for hhv_vector_runner.
 
 Every number is written as the hex float of its float32 rounding, so the float MCU image, the
