@@ -70,25 +70,15 @@ void CommandLink::on_frame(const can::Frame& frame, std::uint64_t plant_step) {
     return;
   }
   if (frame.id == can::ids::kEcuStatus) {
-    if (!passes_e2e(frame, can::data_ids::kEcuStatus, status_e2e_)) return;
-    can::EcuStatus<double> status;
-    if (can::decode(frame, status) != can::Status::ok) {
-      ++counters_.range_errors;
-      return;
+    if (keep_latest(frame, can::data_ids::kEcuStatus, status_e2e_, status_)) {
+      ++counters_.status_frames;
     }
-    ++counters_.status_frames;
-    status_ = status;
     return;
   }
   if (frame.id == can::ids::kEcuEnergy) {
-    if (!passes_e2e(frame, can::data_ids::kEcuEnergy, energy_e2e_)) return;
-    can::EcuEnergy<double> energy;
-    if (can::decode(frame, energy) != can::Status::ok) {
-      ++counters_.range_errors;
-      return;
+    if (keep_latest(frame, can::data_ids::kEcuEnergy, energy_e2e_, energy_)) {
+      ++counters_.energy_frames;
     }
-    ++counters_.energy_frames;
-    energy_ = energy;
     return;
   }
   ++counters_.ignored_frames;

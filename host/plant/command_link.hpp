@@ -73,6 +73,20 @@ class CommandLink {
  private:
   bool passes_e2e(const hhv::can::Frame& frame, std::uint16_t data_id,
                   hhv::can::E2eReceiverState& state);
+  /// A status-like frame (ECU_STATUS, ECU_ENERGY): E2E-checked, decoded into `latest` if it
+  /// passes and is in range (range errors counted). Returns whether it was kept.
+  template <typename Message>
+  bool keep_latest(const hhv::can::Frame& frame, std::uint16_t data_id,
+                   hhv::can::E2eReceiverState& state, Message& latest) {
+    if (!passes_e2e(frame, data_id, state)) return false;
+    Message decoded{};
+    if (hhv::can::decode(frame, decoded) != hhv::can::Status::ok) {
+      ++counters_.range_errors;
+      return false;
+    }
+    latest = decoded;
+    return true;
+  }
 
   std::uint32_t timeout_steps_;
   bool allow_negative_ = false;

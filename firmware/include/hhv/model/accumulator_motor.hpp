@@ -65,39 +65,14 @@ Real accumulator_motor_unit_torque_Nm(const Calibration<Real>& cal, Real pressur
          cal.motor_max_displacement_m3_rad;
 }
 
-/// Signed per-wheel torque the motor gives at stroke `alpha`: α̂m U ηt motoring (> 0, drives the
-/// wheels), α̂m U / ηt pumping (< 0, brakes them), N·m. Cost: one efficiency evaluation.
-template <typename Real>
-Real accumulator_motor_wheel_torque_Nm(const Calibration<Real>& cal,
-                                       const AccumulatorMotorParams<Real>& mp, Real alpha,
-                                       Real pressure_Pa, Real motor_speed_rad_s) noexcept {
-  const MotorEfficiencies<Real> e =
-      accumulator_motor_efficiencies(cal, mp, alpha, pressure_Pa, motor_speed_rad_s);
-  const Real ideal = alpha * accumulator_motor_unit_torque_Nm(cal, pressure_Pa);
-  return alpha > Real(0) ? ideal * e.torque : ideal / e.torque;
-}
-
-/// Oil flow out of the accumulator at stroke `alpha` (Eq. 2.30 with the motor's speed): Vm α̂m ω /
-/// ηv motoring (> 0), Vm α̂m ω ηv pumping (< 0, into the accumulator), m³/s. Cost: one efficiency
-/// evaluation.
-template <typename Real>
-Real accumulator_motor_flow_out_m3_s(const Calibration<Real>& cal,
-                                     const AccumulatorMotorParams<Real>& mp, Real alpha,
-                                     Real pressure_Pa, Real motor_speed_rad_s) noexcept {
-  const MotorEfficiencies<Real> e =
-      accumulator_motor_efficiencies(cal, mp, alpha, pressure_Pa, motor_speed_rad_s);
-  const Real ideal = cal.motor_max_displacement_m3_rad * alpha * motor_speed_rad_s;
-  return alpha > Real(0) ? ideal / e.volumetric : ideal * e.volumetric;
-}
-
-/// The motor's wheel torque and flow at one stroke (one efficiency evaluation for both).
+/// The motor's wheel torque and flow at one stroke (one efficiency evaluation for both): torque
+/// α̂m U ηt motoring, α̂m U / ηt pumping; flow Vm α̂m ω / ηv motoring, × ηv pumping (Eq. 2.30).
 template <typename Real>
 struct AccumulatorMotorPoint {
   Real wheel_torque_Nm;  ///< as accumulator_motor_wheel_torque_Nm
   Real flow_out_m3_s;    ///< as accumulator_motor_flow_out_m3_s
 };
 
-/// accumulator_motor_wheel_torque_Nm and accumulator_motor_flow_out_m3_s at once.
 /// Cost: one efficiency evaluation.
 template <typename Real>
 AccumulatorMotorPoint<Real> accumulator_motor_point(const Calibration<Real>& cal,
@@ -110,6 +85,25 @@ AccumulatorMotorPoint<Real> accumulator_motor_point(const Calibration<Real>& cal
   const Real flow = cal.motor_max_displacement_m3_rad * alpha * motor_speed_rad_s;
   return alpha > Real(0) ? AccumulatorMotorPoint<Real>{torque * e.torque, flow / e.volumetric}
                          : AccumulatorMotorPoint<Real>{torque / e.torque, flow * e.volumetric};
+}
+
+/// Signed per-wheel torque the motor gives at stroke `alpha`: α̂m U ηt motoring (> 0, drives the
+/// wheels), α̂m U / ηt pumping (< 0, brakes them), N·m. Cost: one efficiency evaluation.
+template <typename Real>
+Real accumulator_motor_wheel_torque_Nm(const Calibration<Real>& cal,
+                                       const AccumulatorMotorParams<Real>& mp, Real alpha,
+                                       Real pressure_Pa, Real motor_speed_rad_s) noexcept {
+  return accumulator_motor_point(cal, mp, alpha, pressure_Pa, motor_speed_rad_s).wheel_torque_Nm;
+}
+
+/// Oil flow out of the accumulator at stroke `alpha` (Eq. 2.30 with the motor's speed): Vm α̂m ω /
+/// ηv motoring (> 0), Vm α̂m ω ηv pumping (< 0, into the accumulator), m³/s. Cost: one efficiency
+/// evaluation.
+template <typename Real>
+Real accumulator_motor_flow_out_m3_s(const Calibration<Real>& cal,
+                                     const AccumulatorMotorParams<Real>& mp, Real alpha,
+                                     Real pressure_Pa, Real motor_speed_rad_s) noexcept {
+  return accumulator_motor_point(cal, mp, alpha, pressure_Pa, motor_speed_rad_s).flow_out_m3_s;
 }
 
 /// Default number of halvings of accumulator_motor_alpha_for_torque: the stroke to 2^-14 =
