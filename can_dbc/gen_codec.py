@@ -274,6 +274,108 @@ def lit(v: int) -> str:
     return f"INT64_C({v})" if abs(v) > 0x7FFFFFFF else str(v)
 
 
+INT32_MIN_VALUE = -(1 << 31)
+INT32_MAX_VALUE = (1 << 31) - 1
+
+
+def fits32(s: Sig) -> bool:
+    """True if the codec handles the signal in 32-bit integers: a field of at most 32 bits and,
+    for a scaled signal, a raw range inside int32 (scale_to_raw32). Everything else keeps the
+    64-bit path (scale_to_raw, integer_to_raw, put_bits_le/get_bits_le)."""
+    if s.length > 32:
+        return False
+    if s.kind == "real":
+        return INT32_MIN_VALUE <= s.raw_min and s.raw_max <= INT32_MAX_VALUE
+    return True
+
+
+def lit32(v: int) -> str:
+    """A literal of a signed 32-bit value (INT32_MIN has no literal of its own)."""
+    return "INT32_MIN" if v == INT32_MIN_VALUE else str(v)
+
+
+def type_range(cpp_type: str) -> tuple[int, int]:
+    """Values of a <cstdint> type the generator uses for fields (std::uint8_t ... std::int32_t)."""
+    m = re.fullmatch(r"std::(u?)int(8|16|32)_t", cpp_type)
+    if not m:
+        raise DbcContractError(f"no 32-bit range for C++ type {cpp_type}")
+    bits = int(m.group(2))
+    if m.group(1):
+        return 0, (1 << bits) - 1
+    return -(1 << (bits - 1)), (1 << (bits - 1)) - 1
+
+
+def emit_encode_check32(w, s: Sig, dest: str) -> None:
+    """Encode of one signal of the 32-bit path: the same checks in the same order as the 64-bit
+    path (scale_to_raw / integer_to_raw), leaving the raw value in `dest` (std::uint32_t)."""
+    if s.kind == "real":
+        w("  {")
+        w("    std::int32_t value = 0;")
+        w(f"    const Status status = scale_to_raw32<Real>(msg.{s.field},\n"
+          f"        static_cast<Real>({cpp_double(s.factor)}), static_cast<Real>({cpp_double(s.offset)}), "
+          f"{lit32(s.raw_min)}, {lit32(s.raw_max)}, value);")
+        w("    if (status != Status::ok) {")
+        w("      return status;")
+        w("    }")
+        w(f"    {dest} = static_cast<std::uint32_t>(value);")
+        w("  }")
+        return
+    if s.kind == "bool":
+        value, lo, hi, signed = f"(msg.{s.field} ? 1U : 0U)", 0, 1, False
+    else:
+        if s.kind == "enum":
+            w(f"  if (!is_{snake(s.enum_name)}_value(static_cast<std::int64_t>(msg.{s.field}))) {{")
+            w("    return Status::out_of_range;")
+            w("  }")
+            base = int_type(s.length, False)
+            lo, hi = type_range(base)
+            signed = False
+        else:
+            lo, hi = type_range(s.cpp_type)
+            signed = s.signed
+        value = f"static_cast<std::{'' if signed else 'u'}int32_t>(msg.{s.field})"
+    if signed:
+        conds = [f"{value} < {lit32(s.raw_min)}" if s.raw_min > lo else "",
+                 f"{value} > {lit32(s.raw_max)}" if s.raw_max < hi else ""]
+    else:
+        conds = [f"{value} < {s.raw_min}U" if s.raw_min > lo else "",
+                 f"{value} > {s.raw_max}U" if s.raw_max < hi else ""]
+    conds = [c for c in conds if c]
+    if conds:
+        w(f"  if ({' || '.join(conds)}) {{")
+        w("    return Status::out_of_range;")
+        w("  }")
+    elif s.kind != "bool":
+        w(f"  // {s.name}: [{s.raw_min}, {s.raw_max}] holds every value of the field's type.")
+    if s.kind == "bool":
+        w(f"  {dest} = {value};")
+    else:
+        w(f"  {dest} = static_cast<std::uint32_t>(msg.{s.field});")
+
+
+def emit_encode_check64(w, s: Sig, dest: str) -> None:
+    """Encode of one signal of the 64-bit path (fields over 32 bits, scaled raw ranges beyond
+    int32), leaving the raw value in `dest` (std::int64_t)."""
+    if s.kind == "real":
+        expr = (f"scale_to_raw<Real>(msg.{s.field},\n      static_cast<Real>({cpp_double(s.factor)}), "
+                f"static_cast<Real>({cpp_double(s.offset)}), {lit(s.raw_min)}, {lit(s.raw_max)}, {dest})")
+    elif s.kind == "bool":
+        expr = f"integer_to_raw(msg.{s.field} ? 1 : 0, {lit(s.raw_min)}, {lit(s.raw_max)}, {dest})"
+    else:
+        if s.kind == "enum":
+            w(f"  if (!is_{snake(s.enum_name)}_value(static_cast<std::int64_t>(msg.{s.field}))) {{")
+            w("    return Status::out_of_range;")
+            w("  }")
+        expr = (f"integer_to_raw(static_cast<std::int64_t>(msg.{s.field}), {lit(s.raw_min)}, "
+                f"{lit(s.raw_max)}, {dest})")
+    w("  {")
+    w(f"    const Status status = {expr};")
+    w("    if (status != Status::ok) {")
+    w("      return status;")
+    w("    }")
+    w("  }")
+
+
 def c_string(text: str) -> str:
     return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
 
@@ -301,6 +403,10 @@ def emit(msgs: list[Msg], bus: dict, dbc_name: str) -> str:
     w("// infinities (Status::not_finite); it then writes the alive counter and the E2E CRC. decode():")
     w("// checks the ID, the DLC (8), the CRC and every signal's [min, max] (and enum values). On any")
     w("// status but ok the output is untouched. The counter sequence is checked by e2e::check().")
+    w("//")
+    w("// Fields of up to 32 bits (with, if scaled, a raw range inside int32) are packed into two 32-bit")
+    w("// words and scaled with scale_to_raw32 (float->int32): no 64-bit integer arithmetic, which a")
+    w("// 32-bit MCU would do in libgcc. Longer fields take the 64-bit path. Both give the same bits.")
     w("#pragma once")
     w("#include <cstddef>")
     w("#include <cstdint>")
@@ -499,42 +605,44 @@ def emit_message(w, m: Msg) -> None:
 
     # encode
     n = len(fields)
+    narrow = [s for s in fields if fits32(s)]
+    wide = [s for s in fields if not fits32(s)]
+    slot = {id(s): i for i, s in enumerate(narrow)}
+    wide_slot = {id(s): i for i, s in enumerate(wide)}
     w(f"/// Encodes one {m.name} into `frame` (ID, DLC 8, signals, alive counter, E2E CRC).")
     w("/// Returns ok; not_finite for a NaN/inf value; out_of_range for a value (or counter) outside")
     w("/// the DBC range or an undefined enum value. `frame` is untouched unless ok.")
-    w(f"/// Cost: {n} signal scalings and bit writes, 9 CRC table look-ups; no heap.")
+    if wide:
+        w(f"/// Cost: {n} signal checks or scalings, {len(narrow)} 32-bit field writes, "
+          f"{len(wide)} 64-bit bit-by-bit field writes, 9 CRC table look-ups; no heap.")
+    else:
+        w(f"/// Cost: {n} signal checks or scalings, {n} 32-bit field writes (a shift, a mask, an OR),")
+        w("/// 9 CRC table look-ups; no 64-bit arithmetic, no heap.")
     w("template <typename Real>")
     w(f"inline Status encode(const {m.struct}<Real>& msg, Frame& frame) noexcept {{")
-    w(f"  std::int64_t raw[{n}] = {{}};")
-    w("  Status status = Status::ok;")
-    for i, s in enumerate(fields):
-        if s.kind == "real":
-            expr = (f"scale_to_raw<Real>(msg.{s.field},\n      static_cast<Real>({cpp_double(s.factor)}), "
-                    f"static_cast<Real>({cpp_double(s.offset)}), {lit(s.raw_min)}, {lit(s.raw_max)}, raw[{i}])")
-        elif s.kind == "bool":
-            expr = f"integer_to_raw(msg.{s.field} ? 1 : 0, {lit(s.raw_min)}, {lit(s.raw_max)}, raw[{i}])"
-        elif s.kind == "enum":
-            w(f"  if (!is_{snake(s.enum_name)}_value(static_cast<std::int64_t>(msg.{s.field}))) {{")
-            w("    return Status::out_of_range;")
-            w("  }")
-            expr = (f"integer_to_raw(static_cast<std::int64_t>(msg.{s.field}), {lit(s.raw_min)}, "
-                    f"{lit(s.raw_max)}, raw[{i}])")
+    if narrow:
+        w(f"  std::uint32_t raw[{len(narrow)}] = {{}};")
+    if wide:
+        w(f"  std::int64_t wide[{len(wide)}] = {{}};")
+    for s in fields:
+        if fits32(s):
+            emit_encode_check32(w, s, f"raw[{slot[id(s)]}]")
         else:
-            expr = (f"integer_to_raw(static_cast<std::int64_t>(msg.{s.field}), {lit(s.raw_min)}, "
-                    f"{lit(s.raw_max)}, raw[{i}])")
-        w(f"  status = {expr};")
-        w("  if (status != Status::ok) {")
-        w("    return status;")
-        w("  }")
+            emit_encode_check64(w, s, f"wide[{wide_slot[id(s)]}]")
+    w("  PayloadWords words{};")
+    for s in narrow:
+        w(f"  put_bits_le32<{s.start}, {s.length}>(words, raw[{slot[id(s)]}]);")
     w("  Frame out{};")
     w(f"  out.id = ids::k{m.struct};")
     w(f"  out.dlc = {m.dlc};")
-    for i, s in enumerate(fields):
-        w(f"  put_bits_le(out.data, {s.start}, {s.length}, static_cast<std::uint64_t>(raw[{i}]));")
-    counter_index = next(i for i, s in enumerate(fields) if s.kind == "counter")
+    w("  store_payload(words, out.data);")
+    for s in wide:
+        w(f"  put_bits_le(out.data, {s.start}, {s.length}, "
+          f"static_cast<std::uint64_t>(wide[{wide_slot[id(s)]}]));")
+    counter = next(s for s in fields if s.kind == "counter")
     w(f"  // The counter was range-checked above, so protect() cannot fail here.")
     w(f"  static_cast<void>(e2e::protect(out, data_ids::k{m.struct}, "
-      f"static_cast<std::uint8_t>(raw[{counter_index}])));")
+      f"static_cast<std::uint8_t>(raw[{slot[id(counter)]}])));")
     w("  frame = out;")
     w("  return Status::ok;")
     w("}")
@@ -544,7 +652,12 @@ def emit_message(w, m: Msg) -> None:
     w(f"/// Decodes one {m.name} from `frame`. Returns wrong_id, wrong_dlc (not 8), crc_mismatch, or")
     w("/// out_of_range (a raw value outside the DBC range or an undefined enum value); `msg` is")
     w("/// untouched unless ok. The counter sequence is the caller's: see e2e::check().")
-    w(f"/// Cost: 9 CRC table look-ups, {n} bit reads and scalings; no heap.")
+    if wide:
+        w(f"/// Cost: 9 CRC table look-ups, {len(narrow)} 32-bit and {len(wide)} bit-by-bit field reads, "
+          f"{n} checks or scalings; no heap.")
+    else:
+        w(f"/// Cost: 9 CRC table look-ups, {n} 32-bit field reads (a shift, a mask), {n} checks or")
+        w("/// scalings; no 64-bit arithmetic, no heap.")
     w("template <typename Real>")
     w(f"inline Status decode(const Frame& frame, {m.struct}<Real>& msg) noexcept {{")
     w(f"  if (frame.id != ids::k{m.struct}) {{")
@@ -556,26 +669,51 @@ def emit_message(w, m: Msg) -> None:
     w(f"  if (frame.data[kE2eCrcByte] != e2e::crc_of(frame, data_ids::k{m.struct})) {{")
     w("    return Status::crc_mismatch;")
     w("  }")
+    if narrow:
+        w("  const PayloadWords words = load_payload(frame.data);")
     w(f"  {m.struct}<Real> out{{}};")
     for s in fields:
-        get = f"get_bits_le(frame.data, {s.start}, {s.length})"
-        if s.signed:
-            rawexpr = f"sign_extend({get}, {s.length})"
-        else:
-            rawexpr = f"static_cast<std::int64_t>({get})"
         w("  {")
-        w(f"    const std::int64_t raw = {rawexpr};")
-        cond = f"raw < {lit(s.raw_min)} || raw > {lit(s.raw_max)}"
-        if s.kind == "enum":
-            cond = f"!is_{snake(s.enum_name)}_value(raw)"
-        w(f"    if ({cond}) {{")
-        w("      return Status::out_of_range;")
-        w("    }")
+        if fits32(s):
+            get = f"get_bits_le32<{s.start}, {s.length}>(words)"
+            if s.signed:
+                w(f"    const std::int32_t raw = sign_extend32<{s.length}>({get});")
+                conds = [f"raw < {lit32(s.raw_min)}" if s.raw_min > -(1 << (s.length - 1)) else "",
+                         f"raw > {lit32(s.raw_max)}" if s.raw_max < (1 << (s.length - 1)) - 1 else ""]
+            else:
+                w(f"    const std::uint32_t raw = {get};")
+                conds = [f"raw < {s.raw_min}U" if s.raw_min > 0 else "",
+                         f"raw > {s.raw_max}U" if s.raw_max < (1 << s.length) - 1 else ""]
+            conds = [c for c in conds if c]
+            if s.kind == "enum":
+                conds = [f"!is_{snake(s.enum_name)}_value(raw)"]
+            if conds:
+                w(f"    if ({' || '.join(conds)}) {{")
+                w("      return Status::out_of_range;")
+                w("    }")
+            elif s.kind != "bool":
+                w(f"    // [{s.raw_min}, {s.raw_max}] is every value of the {s.length}-bit field: "
+                  f"nothing to check.")
+            zero = "0" if s.signed else "0U"
+        else:
+            get = f"get_bits_le(frame.data, {s.start}, {s.length})"
+            if s.signed:
+                rawexpr = f"sign_extend({get}, {s.length})"
+            else:
+                rawexpr = f"static_cast<std::int64_t>({get})"
+            w(f"    const std::int64_t raw = {rawexpr};")
+            cond = f"raw < {lit(s.raw_min)} || raw > {lit(s.raw_max)}"
+            if s.kind == "enum":
+                cond = f"!is_{snake(s.enum_name)}_value(raw)"
+            w(f"    if ({cond}) {{")
+            w("      return Status::out_of_range;")
+            w("    }")
+            zero = "0"
         if s.kind == "real":
             w(f"    out.{s.field} = raw_to_scaled<Real>(\n        raw, static_cast<Real>({cpp_double(s.factor)}), "
               f"static_cast<Real>({cpp_double(s.offset)}));")
         elif s.kind == "bool":
-            w(f"    out.{s.field} = raw != 0;")
+            w(f"    out.{s.field} = raw != {zero};")
         else:
             w(f"    out.{s.field} = static_cast<{s.cpp_type}>(raw);")
         w("  }")

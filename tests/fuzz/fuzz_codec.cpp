@@ -1,15 +1,24 @@
 // libFuzzer target: the generated CAN codec. Decodes any 8-byte payload (any DLC) as every message
 // of the DBC; where decode succeeds, encode(decode(x)) must succeed and give back x's signal bits.
+// Encodes fuzzed physical values with the generated codec and with the 64-bit reference encoder
+// (reference_codec.hpp): same status, same bytes.
 //
 // Input: 1 byte DLC, then 8 payload bytes (zeros past the end); every message ID is tried with
-// them. Both Real = float (ECU) and Real = double (host) are checked.
+// them. The rest of the input (zeros past the end) sets the signals of each message for the
+// encode comparison: per signal one selector byte (keep the decoded/default value, raw bits as
+// a float/double, a half-LSB point k + 0.5 with k from 4 bytes, one ulp either side of it, an
+// integer from 4 bytes, NaN/inf). Both Real = float (ECU) and Real = double (host) are checked.
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
+#include <limits>
+#include <type_traits>
 
 #include "fuzz_input.hpp"
 #include "hhv/can/e2e.hpp"
 #include "hhv/can/messages.hpp"
+#include "reference_codec.hpp"
 
 namespace {
 
@@ -64,29 +73,87 @@ void round_trip(const hhv::can::Frame& x) {
   require(std::memcmp(y.data, z.data, 8) == 0);  // a fixed point after one trip
 }
 
+// Sets one field from the fuzz input (see the file comment).
+template <typename Field>
+void fuzz_field(hhv_fuzz::FuzzInput& in, const hhv::can::SignalInfo& s, Field& field) {
+  const std::uint8_t selector = in.u8();
+  if (selector % 8U == 0U) {
+    return;  // keep
+  }
+  const auto word = static_cast<std::uint32_t>(in.le(4));
+  if constexpr (std::is_floating_point_v<Field>) {
+    const auto k = static_cast<double>(static_cast<std::int32_t>(word));
+    const Field half = static_cast<Field>((k + 0.5) * s.factor + s.offset);
+    switch (selector % 8U) {
+      case 1: {
+        if constexpr (sizeof(Field) == 4) {
+          std::memcpy(&field, &word, 4);
+        } else {
+          const std::uint64_t bits = word | (in.le(4) << 32U);
+          std::memcpy(&field, &bits, 8);
+        }
+        break;
+      }
+      case 2: field = half; break;
+      case 3: field = std::nextafter(half, std::numeric_limits<Field>::infinity()); break;
+      case 4: field = std::nextafter(half, -std::numeric_limits<Field>::infinity()); break;
+      case 5: field = static_cast<Field>(k * s.factor + s.offset); break;  // a raw value exactly
+      case 6: field = std::numeric_limits<Field>::quiet_NaN(); break;
+      default: field = (word & 1U) != 0U ? std::numeric_limits<Field>::infinity()
+                                         : -std::numeric_limits<Field>::infinity(); break;
+    }
+  } else if constexpr (std::is_same_v<Field, bool>) {
+    field = (word & 1U) != 0U;
+  } else if constexpr (std::is_enum_v<Field>) {
+    // Only VAL_ values (the reference does not know the tables): keep unless decode gives one.
+  } else {
+    field = static_cast<Field>(word);  // any value of the field's type, in range or not
+  }
+}
+
+// The generated encode against the 64-bit reference for one message type.
+template <typename Msg>
+void encode_matches_reference(const Msg& start, hhv_fuzz::FuzzInput& in) {
+  Msg m = start;
+  hhv::can::for_each_signal(m, [&in](const hhv::can::SignalInfo& s, auto& field) {
+    fuzz_field(in, s, field);
+  });
+  hhv::can::Frame generated{}, reference{};
+  const hhv::can::Status a = hhv::can::encode(m, generated);
+  const hhv::can::Status b = hhv_test::reference_encode(m, reference);
+  require(a == b);
+  if (a == hhv::can::Status::ok) {
+    require(generated.id == reference.id && generated.dlc == reference.dlc);
+    require(std::memcmp(generated.data, reference.data, 8) == 0);
+  } else {
+    require(generated.dlc == 0U);  // untouched
+  }
+}
+
 template <typename Real>
-void every_message(const hhv::can::Frame& payload) {
+void every_message(const hhv::can::Frame& payload, hhv_fuzz::FuzzInput& in) {
   for (const hhv::can::MessageInfo& info : hhv::can::kMessages) {
     hhv::can::Frame x = payload;
     x.id = info.id;
-    round_trip<hhv::can::PlantSync<Real>>(x);
-    round_trip<hhv::can::EcuCommand<Real>>(x);
-    round_trip<hhv::can::PlantWheel<Real>>(x);
-    round_trip<hhv::can::PlantDemand<Real>>(x);
-    round_trip<hhv::can::PlantEngine<Real>>(x);
-    round_trip<hhv::can::PlantCvt<Real>>(x);
-    round_trip<hhv::can::EcuStatus<Real>>(x);
+    // As every message type of the DBC (all but one refuse it as wrong_id).
+    const auto as_every_type = [](const hhv::can::Frame& frame) {
+      for (const hhv::can::MessageInfo& type : hhv::can::kMessages) {
+        hhv::can::visit_message_type<Real>(type.id, [&frame](auto msg) {
+          round_trip<decltype(msg)>(frame);
+        });
+      }
+    };
+    as_every_type(x);
     // With a good CRC the frame reaches the signal range checks.
     if (x.dlc == 8U) {
       x.data[hhv::can::kE2eCrcByte] = hhv::can::e2e::crc_of(x, info.e2e_data_id);
-      round_trip<hhv::can::PlantSync<Real>>(x);
-      round_trip<hhv::can::EcuCommand<Real>>(x);
-      round_trip<hhv::can::PlantWheel<Real>>(x);
-      round_trip<hhv::can::PlantDemand<Real>>(x);
-      round_trip<hhv::can::PlantEngine<Real>>(x);
-      round_trip<hhv::can::PlantCvt<Real>>(x);
-      round_trip<hhv::can::EcuStatus<Real>>(x);
+      as_every_type(x);
     }
+    // Encode from the decoded message (or the defaults) with fuzzed signals.
+    hhv::can::visit_message_type<Real>(info.id, [&x, &in](auto msg) {
+      static_cast<void>(hhv::can::decode(x, msg));
+      encode_matches_reference(msg, in);
+    });
   }
   // Unknown identifiers are refused by the dispatch.
   hhv::can::Frame u = payload;
@@ -102,7 +169,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const std::uint8_t dlc_byte = in.u8();
   payload.dlc = (dlc_byte & 0x80U) != 0U ? dlc_byte : 8U;  // mostly 8, sometimes anything
   for (auto& b : payload.data) b = in.u8();
-  every_message<float>(payload);
-  every_message<double>(payload);
+  hhv_fuzz::FuzzInput values = in;  // the same signal values for float and double
+  every_message<float>(payload, in);
+  every_message<double>(payload, values);
   return 0;
 }

@@ -1,14 +1,19 @@
 // Unit tests of the generated CAN codec (messages.hpp) and of the E2E layer (crc8.hpp, e2e.hpp):
 // every failure status, rounding and range edges, counter sequence checks and the 15 -> 0 wrap.
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <initializer_list>
 #include <limits>
 #include <random>
+#include <type_traits>
+#include <utility>
+#include <vector>
 
 #include <gtest/gtest.h>
 
+#include "../fuzz/reference_codec.hpp"
 #include "hhv/can/crc8.hpp"
 #include "hhv/can/e2e.hpp"
 #include "hhv/can/messages.hpp"
@@ -401,6 +406,279 @@ TEST(Codec, LooksMessagesUpByIdAndName) {
   EXPECT_EQ(hhv::can::message_by_name("ECU_STAT"), nullptr);
   EXPECT_EQ(hhv::can::message_by_name(nullptr), nullptr);
   EXPECT_EQ(hhv::can::visit_message_type<double>(0x7FF, [](auto) {}), Status::unknown_id);
+}
+
+// ---- the 32-bit path against the 64-bit path it replaced -------------------------------------
+
+/// One raw range and scaling for scale_to_raw32 against scale_to_raw.
+struct ScalingCase {
+  double factor;
+  double offset;
+  std::int32_t raw_min;
+  std::int32_t raw_max;
+};
+
+constexpr std::int32_t kInt32Min = std::numeric_limits<std::int32_t>::min();
+constexpr std::int32_t kInt32Max = std::numeric_limits<std::int32_t>::max();
+
+/// The DBC's own scalings plus the ends of the 32-bit path (raw limits ±2^31, offsets).
+std::vector<ScalingCase> scaling_cases() {
+  std::vector<ScalingCase> cases = {
+      {1.0, 0.0, kInt32Min, kInt32Max},      {0.5, 0.0, kInt32Min, kInt32Max},
+      {1.0, 0.0, kInt32Min, 0},              {1.0, 0.0, 0, kInt32Max},
+      {0.001, -5.0, kInt32Min + 1, kInt32Max - 1}, {1.0, 0.0, -16777217, 16777217},
+      {0.25, 100.0, -3, 3},                  {1e-4, 0.0, -10000, 10000}};
+  for (const auto& info : hhv::can::kMessages) {
+    hhv::can::visit_message_type<double>(info.id, [&](auto msg) {
+      hhv::can::for_each_signal(msg, [&](const hhv::can::SignalInfo& s, const auto&) {
+        std::int64_t lo = 0;
+        std::int64_t hi = 0;
+        hhv_test::raw_limits(s, lo, hi);
+        if ((s.factor != 1.0 || s.offset != 0.0) && lo >= kInt32Min && hi <= kInt32Max) {
+          cases.push_back({s.factor, s.offset, static_cast<std::int32_t>(lo),
+                           static_cast<std::int32_t>(hi)});
+        }
+      });
+    });
+  }
+  return cases;
+}
+
+/// Inputs that probe every branch: raw bit patterns, k + 0.5 and one ulp either side of it for k
+/// near the limits and near 0, exact raw values, ±0, NaN, ±inf, huge and tiny values.
+template <typename Real>
+std::vector<Real> scaling_inputs(const ScalingCase& c, std::mt19937_64& rng) {
+  std::vector<Real> v;
+  const auto physical = [&](double raw) { return static_cast<Real>(raw * c.factor + c.offset); };
+  const double ks[] = {static_cast<double>(c.raw_min), static_cast<double>(c.raw_max), 0.0, -1.0,
+                       1.0, -2.0, 2.0, static_cast<double>(c.raw_min) - 1.0,
+                       static_cast<double>(c.raw_max) + 1.0, 2147483647.0, -2147483648.0,
+                       -2147483649.0, 2147483648.0};
+  for (double k : ks) {
+    for (double frac : {0.0, 0.5, -0.5, 0.25, -0.25}) {
+      const Real x = physical(k + frac);
+      v.push_back(x);
+      v.push_back(std::nextafter(x, std::numeric_limits<Real>::infinity()));
+      v.push_back(std::nextafter(x, -std::numeric_limits<Real>::infinity()));
+    }
+  }
+  for (Real special : {Real(0), -Real(0), std::numeric_limits<Real>::quiet_NaN(),
+                       std::numeric_limits<Real>::infinity(), -std::numeric_limits<Real>::infinity(),
+                       std::numeric_limits<Real>::max(), std::numeric_limits<Real>::lowest(),
+                       std::numeric_limits<Real>::denorm_min(), Real(1e30), Real(-1e30)}) {
+    v.push_back(special);
+  }
+  std::uniform_real_distribution<double> in_range(static_cast<double>(c.raw_min) - 3.0,
+                                                  static_cast<double>(c.raw_max) + 3.0);
+  using Bits = std::conditional_t<sizeof(Real) == 4, std::uint32_t, std::uint64_t>;
+  for (int i = 0; i < 2000; ++i) {
+    v.push_back(physical(in_range(rng)));
+    v.push_back(physical(std::floor(in_range(rng)) + 0.5));  // a half-LSB point
+    const Bits bits = static_cast<Bits>(rng());
+    Real any;
+    std::memcpy(&any, &bits, sizeof any);
+    v.push_back(any);
+  }
+  return v;
+}
+
+template <typename Real>
+void expect_scale_to_raw32_equals_scale_to_raw() {
+  std::mt19937_64 rng(sizeof(Real));
+  int ok = 0;
+  int refused = 0;
+  for (const ScalingCase& c : scaling_cases()) {
+    const auto factor = static_cast<Real>(c.factor);
+    const auto offset = static_cast<Real>(c.offset);
+    for (Real x : scaling_inputs<Real>(c, rng)) {
+      std::int64_t wide = -7;
+      std::int32_t narrow = -7;
+      const Status s64 = hhv::can::scale_to_raw<Real>(x, factor, offset, c.raw_min, c.raw_max, wide);
+      const Status s32 = hhv::can::scale_to_raw32<Real>(x, factor, offset, c.raw_min, c.raw_max,
+                                                         narrow);
+      ASSERT_EQ(s32, s64) << "x=" << x << " factor=" << c.factor << " offset=" << c.offset
+                          << " raw=[" << c.raw_min << ", " << c.raw_max << "]";
+      ASSERT_EQ(static_cast<std::int64_t>(narrow), wide)
+          << "x=" << x << " factor=" << c.factor << " raw=[" << c.raw_min << ", " << c.raw_max << "]";
+      (s32 == Status::ok ? ok : refused) += 1;
+    }
+  }
+  EXPECT_GT(ok, 10000) << "the comparison must cover accepted values";
+  EXPECT_GT(refused, 10000) << "and refused ones";
+}
+
+TEST(Codec32, ScaleToRaw32GivesScaleToRawsStatusAndRawForFloatAndDouble) {
+  expect_scale_to_raw32_equals_scale_to_raw<float>();
+  expect_scale_to_raw32_equals_scale_to_raw<double>();
+}
+
+TEST(Codec32, ScaleToRaw32RoundsHalvesUpAndReachesTheInt32Limits) {
+  std::int32_t raw = 0;
+  const auto scale = [&raw](double x) {
+    return hhv::can::scale_to_raw32<double>(x, 1.0, 0.0, kInt32Min, kInt32Max, raw);
+  };
+  ASSERT_EQ(scale(2.5), Status::ok);
+  EXPECT_EQ(raw, 3);
+  ASSERT_EQ(scale(-2.5), Status::ok);
+  EXPECT_EQ(raw, -2) << "halves round up, also below zero (floor(x + 0.5))";
+  ASSERT_EQ(scale(-0.5), Status::ok);
+  EXPECT_EQ(raw, 0);
+  ASSERT_EQ(scale(std::nextafter(-0.5, -1.0)), Status::ok);
+  EXPECT_EQ(raw, -1);
+  ASSERT_EQ(scale(-2147483648.5), Status::ok) << "rounds up onto INT32_MIN";
+  EXPECT_EQ(raw, kInt32Min);
+  raw = 123;
+  EXPECT_EQ(scale(std::nextafter(-2147483648.5, -3e9)), Status::out_of_range);
+  EXPECT_EQ(raw, 123) << "untouched when refused";
+  ASSERT_EQ(scale(std::nextafter(2147483647.5, 0.0)), Status::ok);
+  EXPECT_EQ(raw, kInt32Max);
+  EXPECT_EQ(scale(2147483647.5), Status::out_of_range) << "would round to 2^31";
+  EXPECT_EQ(scale(std::numeric_limits<double>::quiet_NaN()), Status::not_finite);
+  EXPECT_EQ(scale(-std::numeric_limits<double>::infinity()), Status::not_finite);
+  // float: 2^31 - 1 is 2^31 in float; the largest float below it is the largest accepted.
+  std::int32_t raw_f = 0;
+  EXPECT_EQ(hhv::can::scale_to_raw32<float>(2147483648.0f, 1.0f, 0.0f, kInt32Min, kInt32Max, raw_f),
+            Status::out_of_range);
+  ASSERT_EQ(hhv::can::scale_to_raw32<float>(std::nextafter(2147483648.0f, 0.0f), 1.0f, 0.0f,
+                                            kInt32Min, kInt32Max, raw_f),
+            Status::ok);
+  EXPECT_EQ(raw_f, 2147483520);
+}
+
+/// Compares put/get_bits_le32 and sign_extend32 at <Start, Length> with the bit-by-bit path.
+template <unsigned Start, unsigned Length>
+void expect_bits32_equal_bits64(std::mt19937_64& rng) {
+  for (int trial = 0; trial < 200; ++trial) {
+    const std::uint64_t word = rng();
+    const auto raw = static_cast<std::uint32_t>(word);
+    hhv::can::PayloadWords w{};
+    hhv::can::put_bits_le32<Start, Length>(w, raw);
+    std::uint8_t packed[8] = {};
+    hhv::can::store_payload(w, packed);
+    std::uint8_t reference[8] = {};
+    hhv::can::put_bits_le(reference, Start, Length, raw);
+    ASSERT_EQ(0, std::memcmp(packed, reference, 8)) << Start << "|" << Length << " raw " << raw;
+    std::uint8_t payload[8];
+    for (unsigned i = 0; i < 8; ++i) payload[i] = static_cast<std::uint8_t>(word >> (8 * i));
+    if (trial % 2 == 1) {
+      for (auto& b : payload) b = static_cast<std::uint8_t>(rng());
+    }
+    const hhv::can::PayloadWords loaded = hhv::can::load_payload(payload);
+    const std::uint32_t got = hhv::can::get_bits_le32<Start, Length>(loaded);
+    ASSERT_EQ(static_cast<std::uint64_t>(got), hhv::can::get_bits_le(payload, Start, Length))
+        << Start << "|" << Length;
+    ASSERT_EQ(static_cast<std::int64_t>(hhv::can::sign_extend32<Length>(got)),
+              hhv::can::sign_extend(hhv::can::get_bits_le(payload, Start, Length), Length))
+        << Start << "|" << Length;
+    std::uint8_t stored[8] = {};
+    hhv::can::store_payload(loaded, stored);
+    ASSERT_EQ(0, std::memcmp(stored, payload, 8)) << "load/store round trip";
+  }
+  // The ends of the signed range.
+  constexpr std::uint32_t sign = std::uint32_t{1} << (Length - 1U);
+  EXPECT_EQ(static_cast<std::int64_t>(hhv::can::sign_extend32<Length>(sign)),
+            hhv::can::sign_extend(sign, Length));
+  EXPECT_EQ(static_cast<std::int64_t>(hhv::can::sign_extend32<Length>(sign - 1U)),
+            hhv::can::sign_extend(sign - 1U, Length));
+}
+
+template <std::size_t... I>
+void expect_bits32_at_layouts(std::mt19937_64& rng, std::index_sequence<I...>) {
+  // Start bits: at byte and word ends, crossing bit 32 by 1 and 31 bits, the last bit.
+  constexpr unsigned kStart[] = {0, 1, 7, 8, 12, 16, 31, 31, 24, 16, 1, 33, 32, 40, 45, 54, 63, 0,
+                                 17, 20, 9};
+  constexpr unsigned kLength[] = {1, 31, 9, 4, 4, 32, 1, 2, 16, 24, 32, 31, 32, 24, 9, 9, 1, 32,
+                                  15, 23, 3};
+  static_assert(sizeof kStart == sizeof kLength);
+  (expect_bits32_equal_bits64<kStart[I], kLength[I]>(rng), ...);
+}
+
+TEST(Codec32, WordBitFieldsAreTheBitByBitFields) {
+  std::mt19937_64 rng(32);
+  expect_bits32_at_layouts(rng, std::make_index_sequence<21>{});
+}
+
+/// Sets one field of a message to a value drawn near its range, at a half LSB, or special.
+template <typename Field>
+void draw_field(const hhv::can::SignalInfo& s, Field& field, std::mt19937_64& rng) {
+  std::int64_t lo = 0;
+  std::int64_t hi = 0;
+  hhv_test::raw_limits(s, lo, hi);
+  std::uniform_int_distribution<std::int64_t> raw(lo - 2, hi + 2);
+  const int how = static_cast<int>(rng() % 8U);
+  if constexpr (std::is_floating_point_v<Field>) {
+    const auto k = static_cast<double>(raw(rng));
+    switch (how) {
+      case 0: field = static_cast<Field>(k * s.factor + s.offset); break;
+      case 1:
+      case 2: field = static_cast<Field>((k + 0.5) * s.factor + s.offset); break;
+      case 3: field = std::nextafter(static_cast<Field>((k + 0.5) * s.factor + s.offset), Field(1e30)); break;
+      case 4: field = std::nextafter(static_cast<Field>((k - 0.5) * s.factor + s.offset), Field(-1e30)); break;
+      case 5: field = rng() % 2U == 0U ? std::numeric_limits<Field>::quiet_NaN() : Field(1e30); break;
+      default: {
+        std::uniform_real_distribution<double> any(s.minimum - 0.01 * (s.maximum - s.minimum),
+                                                   s.maximum + 0.01 * (s.maximum - s.minimum));
+        field = static_cast<Field>(any(rng));
+      }
+    }
+  } else if constexpr (std::is_same_v<Field, bool>) {
+    field = (how & 1) != 0;
+  } else if constexpr (std::is_enum_v<Field>) {
+    // keep the decoded VAL_ value (the reference does not know the tables)
+  } else if (how == 0) {
+    field = static_cast<Field>(rng());  // anything the type holds
+  } else {
+    field = static_cast<Field>(std::clamp<std::int64_t>(
+        raw(rng), std::numeric_limits<Field>::min(), std::numeric_limits<Field>::max()));
+  }
+}
+
+template <typename Real>
+void expect_generated_encode_is_the_64_bit_encode() {
+  std::mt19937_64 rng(64 + sizeof(Real));
+  for (const auto& info : hhv::can::kMessages) {
+    hhv::can::visit_message_type<Real>(info.id, [&](auto msg) {
+      int ok = 0;
+      int refused = 0;
+      for (int trial = 0; trial < 4000; ++trial) {
+        auto m = msg;  // defaults: every enum a VAL_ value
+        hhv::can::for_each_signal(m, [&](const hhv::can::SignalInfo& s, auto& field) {
+          if (trial % 4 != 0 || rng() % 3U == 0U) draw_field(s, field, rng);
+        });
+        Frame generated{}, reference{};
+        const Status a = hhv::can::encode(m, generated);
+        const Status b = hhv_test::reference_encode(m, reference);
+        ASSERT_EQ(a, b) << info.name << " trial " << trial;
+        if (a == Status::ok) {
+          ++ok;
+          ASSERT_EQ(0, std::memcmp(generated.data, reference.data, 8)) << info.name << " trial " << trial;
+        } else {
+          ++refused;
+          ASSERT_EQ(generated.dlc, 0) << "frame written although refused";
+        }
+      }
+      EXPECT_GT(ok, 100) << info.name;
+      EXPECT_GT(refused, 100) << info.name;
+    });
+  }
+}
+
+TEST(Codec32, EveryMessageEncodesAsThe64BitPathDidForFloatAndDouble) {
+  expect_generated_encode_is_the_64_bit_encode<float>();
+  expect_generated_encode_is_the_64_bit_encode<double>();
+}
+
+TEST(Codec32, SyncStepKeepsAll32BitsBothWays) {
+  for (std::uint32_t step : {0U, 1U, 0x7FFFFFFFU, 0x80000000U, 0xFFFFFFFEU, 0xFFFFFFFFU}) {
+    hhv::can::PlantSync<float> sync{};
+    sync.sync_step = step;
+    Frame f{};
+    ASSERT_EQ(hhv::can::encode(sync, f), Status::ok);
+    EXPECT_EQ(hhv::can::get_bits_le(f.data, 16, 32), step);
+    hhv::can::PlantSync<float> back{};
+    ASSERT_EQ(hhv::can::decode(f, back), Status::ok);
+    EXPECT_EQ(back.sync_step, step);
+  }
 }
 
 }  // namespace

@@ -11,6 +11,10 @@
 // infinities (Status::not_finite); it then writes the alive counter and the E2E CRC. decode():
 // checks the ID, the DLC (8), the CRC and every signal's [min, max] (and enum values). On any
 // status but ok the output is untouched. The counter sequence is checked by e2e::check().
+//
+// Fields of up to 32 bits (with, if scaled, a raw range inside int32) are packed into two 32-bit
+// words and scaled with scale_to_raw32 (float->int32): no 64-bit integer arithmetic, which a
+// 32-bit MCU would do in libgcc. Longer fields take the 64-bit path. Both give the same bits.
 #pragma once
 #include <cstddef>
 #include <cstdint>
@@ -470,37 +474,35 @@ struct PlantSync {
 /// Encodes one PLANT_SYNC into `frame` (ID, DLC 8, signals, alive counter, E2E CRC).
 /// Returns ok; not_finite for a NaN/inf value; out_of_range for a value (or counter) outside
 /// the DBC range or an undefined enum value. `frame` is untouched unless ok.
-/// Cost: 4 signal scalings and bit writes, 9 CRC table look-ups; no heap.
+/// Cost: 4 signal checks or scalings, 4 32-bit field writes (a shift, a mask, an OR),
+/// 9 CRC table look-ups; no 64-bit arithmetic, no heap.
 template <typename Real>
 inline Status encode(const PlantSync<Real>& msg, Frame& frame) noexcept {
-  std::int64_t raw[4] = {};
-  Status status = Status::ok;
+  std::uint32_t raw[4] = {};
   if (!is_sync_phase_value(static_cast<std::int64_t>(msg.sync_phase))) {
     return Status::out_of_range;
   }
-  status = integer_to_raw(static_cast<std::int64_t>(msg.sync_phase), 0, 3, raw[0]);
-  if (status != Status::ok) {
-    return status;
+  if (static_cast<std::uint32_t>(msg.sync_phase) > 3U) {
+    return Status::out_of_range;
   }
-  status = integer_to_raw(static_cast<std::int64_t>(msg.sync_step), 0, INT64_C(4294967295), raw[1]);
-  if (status != Status::ok) {
-    return status;
+  raw[0] = static_cast<std::uint32_t>(msg.sync_phase);
+  // SyncStep: [0, 4294967295] holds every value of the field's type.
+  raw[1] = static_cast<std::uint32_t>(msg.sync_step);
+  // SyncSimTime: [0, 65535] holds every value of the field's type.
+  raw[2] = static_cast<std::uint32_t>(msg.sync_sim_time_ms);
+  if (static_cast<std::uint32_t>(msg.alive_counter) > 15U) {
+    return Status::out_of_range;
   }
-  status = integer_to_raw(static_cast<std::int64_t>(msg.sync_sim_time_ms), 0, 65535, raw[2]);
-  if (status != Status::ok) {
-    return status;
-  }
-  status = integer_to_raw(static_cast<std::int64_t>(msg.alive_counter), 0, 15, raw[3]);
-  if (status != Status::ok) {
-    return status;
-  }
+  raw[3] = static_cast<std::uint32_t>(msg.alive_counter);
+  PayloadWords words{};
+  put_bits_le32<12, 4>(words, raw[0]);
+  put_bits_le32<16, 32>(words, raw[1]);
+  put_bits_le32<48, 16>(words, raw[2]);
+  put_bits_le32<8, 4>(words, raw[3]);
   Frame out{};
   out.id = ids::kPlantSync;
   out.dlc = 8;
-  put_bits_le(out.data, 12, 4, static_cast<std::uint64_t>(raw[0]));
-  put_bits_le(out.data, 16, 32, static_cast<std::uint64_t>(raw[1]));
-  put_bits_le(out.data, 48, 16, static_cast<std::uint64_t>(raw[2]));
-  put_bits_le(out.data, 8, 4, static_cast<std::uint64_t>(raw[3]));
+  store_payload(words, out.data);
   // The counter was range-checked above, so protect() cannot fail here.
   static_cast<void>(e2e::protect(out, data_ids::kPlantSync, static_cast<std::uint8_t>(raw[3])));
   frame = out;
@@ -510,7 +512,8 @@ inline Status encode(const PlantSync<Real>& msg, Frame& frame) noexcept {
 /// Decodes one PLANT_SYNC from `frame`. Returns wrong_id, wrong_dlc (not 8), crc_mismatch, or
 /// out_of_range (a raw value outside the DBC range or an undefined enum value); `msg` is
 /// untouched unless ok. The counter sequence is the caller's: see e2e::check().
-/// Cost: 9 CRC table look-ups, 4 bit reads and scalings; no heap.
+/// Cost: 9 CRC table look-ups, 4 32-bit field reads (a shift, a mask), 4 checks or
+/// scalings; no 64-bit arithmetic, no heap.
 template <typename Real>
 inline Status decode(const Frame& frame, PlantSync<Real>& msg) noexcept {
   if (frame.id != ids::kPlantSync) {
@@ -522,33 +525,28 @@ inline Status decode(const Frame& frame, PlantSync<Real>& msg) noexcept {
   if (frame.data[kE2eCrcByte] != e2e::crc_of(frame, data_ids::kPlantSync)) {
     return Status::crc_mismatch;
   }
+  const PayloadWords words = load_payload(frame.data);
   PlantSync<Real> out{};
   {
-    const std::int64_t raw = static_cast<std::int64_t>(get_bits_le(frame.data, 12, 4));
+    const std::uint32_t raw = get_bits_le32<12, 4>(words);
     if (!is_sync_phase_value(raw)) {
       return Status::out_of_range;
     }
     out.sync_phase = static_cast<SyncPhase>(raw);
   }
   {
-    const std::int64_t raw = static_cast<std::int64_t>(get_bits_le(frame.data, 16, 32));
-    if (raw < 0 || raw > INT64_C(4294967295)) {
-      return Status::out_of_range;
-    }
+    const std::uint32_t raw = get_bits_le32<16, 32>(words);
+    // [0, 4294967295] is every value of the 32-bit field: nothing to check.
     out.sync_step = static_cast<std::uint32_t>(raw);
   }
   {
-    const std::int64_t raw = static_cast<std::int64_t>(get_bits_le(frame.data, 48, 16));
-    if (raw < 0 || raw > 65535) {
-      return Status::out_of_range;
-    }
+    const std::uint32_t raw = get_bits_le32<48, 16>(words);
+    // [0, 65535] is every value of the 16-bit field: nothing to check.
     out.sync_sim_time_ms = static_cast<std::uint16_t>(raw);
   }
   {
-    const std::int64_t raw = static_cast<std::int64_t>(get_bits_le(frame.data, 8, 4));
-    if (raw < 0 || raw > 15) {
-      return Status::out_of_range;
-    }
+    const std::uint32_t raw = get_bits_le32<8, 4>(words);
+    // [0, 15] is every value of the 4-bit field: nothing to check.
     out.alive_counter = static_cast<std::uint8_t>(raw);
   }
   msg = out;
@@ -610,40 +608,38 @@ struct EcuCommand {
 /// Encodes one ECU_COMMAND into `frame` (ID, DLC 8, signals, alive counter, E2E CRC).
 /// Returns ok; not_finite for a NaN/inf value; out_of_range for a value (or counter) outside
 /// the DBC range or an undefined enum value. `frame` is untouched unless ok.
-/// Cost: 5 signal scalings and bit writes, 9 CRC table look-ups; no heap.
+/// Cost: 5 signal checks or scalings, 5 32-bit field writes (a shift, a mask, an OR),
+/// 9 CRC table look-ups; no 64-bit arithmetic, no heap.
 template <typename Real>
 inline Status encode(const EcuCommand<Real>& msg, Frame& frame) noexcept {
-  std::int64_t raw[5] = {};
-  Status status = Status::ok;
-  status = integer_to_raw(msg.cmd_valid ? 1 : 0, 0, 1, raw[0]);
-  if (status != Status::ok) {
-    return status;
+  std::uint32_t raw[5] = {};
+  raw[0] = (msg.cmd_valid ? 1U : 0U);
+  raw[1] = (msg.cmd_engine_stop ? 1U : 0U);
+  {
+    std::int32_t value = 0;
+    const Status status = scale_to_raw32<Real>(msg.cmd_motor_displacement,
+        static_cast<Real>(0.0001), static_cast<Real>(0.0), -10000, 10000, value);
+    if (status != Status::ok) {
+      return status;
+    }
+    raw[2] = static_cast<std::uint32_t>(value);
   }
-  status = integer_to_raw(msg.cmd_engine_stop ? 1 : 0, 0, 1, raw[1]);
-  if (status != Status::ok) {
-    return status;
+  // CmdStepEcho: [0, 65535] holds every value of the field's type.
+  raw[3] = static_cast<std::uint32_t>(msg.cmd_step_echo);
+  if (static_cast<std::uint32_t>(msg.alive_counter) > 15U) {
+    return Status::out_of_range;
   }
-  status = scale_to_raw<Real>(msg.cmd_motor_displacement,
-      static_cast<Real>(0.0001), static_cast<Real>(0.0), -10000, 10000, raw[2]);
-  if (status != Status::ok) {
-    return status;
-  }
-  status = integer_to_raw(static_cast<std::int64_t>(msg.cmd_step_echo), 0, 65535, raw[3]);
-  if (status != Status::ok) {
-    return status;
-  }
-  status = integer_to_raw(static_cast<std::int64_t>(msg.alive_counter), 0, 15, raw[4]);
-  if (status != Status::ok) {
-    return status;
-  }
+  raw[4] = static_cast<std::uint32_t>(msg.alive_counter);
+  PayloadWords words{};
+  put_bits_le32<12, 1>(words, raw[0]);
+  put_bits_le32<13, 1>(words, raw[1]);
+  put_bits_le32<16, 16>(words, raw[2]);
+  put_bits_le32<32, 16>(words, raw[3]);
+  put_bits_le32<8, 4>(words, raw[4]);
   Frame out{};
   out.id = ids::kEcuCommand;
   out.dlc = 8;
-  put_bits_le(out.data, 12, 1, static_cast<std::uint64_t>(raw[0]));
-  put_bits_le(out.data, 13, 1, static_cast<std::uint64_t>(raw[1]));
-  put_bits_le(out.data, 16, 16, static_cast<std::uint64_t>(raw[2]));
-  put_bits_le(out.data, 32, 16, static_cast<std::uint64_t>(raw[3]));
-  put_bits_le(out.data, 8, 4, static_cast<std::uint64_t>(raw[4]));
+  store_payload(words, out.data);
   // The counter was range-checked above, so protect() cannot fail here.
   static_cast<void>(e2e::protect(out, data_ids::kEcuCommand, static_cast<std::uint8_t>(raw[4])));
   frame = out;
@@ -653,7 +649,8 @@ inline Status encode(const EcuCommand<Real>& msg, Frame& frame) noexcept {
 /// Decodes one ECU_COMMAND from `frame`. Returns wrong_id, wrong_dlc (not 8), crc_mismatch, or
 /// out_of_range (a raw value outside the DBC range or an undefined enum value); `msg` is
 /// untouched unless ok. The counter sequence is the caller's: see e2e::check().
-/// Cost: 9 CRC table look-ups, 5 bit reads and scalings; no heap.
+/// Cost: 9 CRC table look-ups, 5 32-bit field reads (a shift, a mask), 5 checks or
+/// scalings; no 64-bit arithmetic, no heap.
 template <typename Real>
 inline Status decode(const Frame& frame, EcuCommand<Real>& msg) noexcept {
   if (frame.id != ids::kEcuCommand) {
@@ -665,23 +662,18 @@ inline Status decode(const Frame& frame, EcuCommand<Real>& msg) noexcept {
   if (frame.data[kE2eCrcByte] != e2e::crc_of(frame, data_ids::kEcuCommand)) {
     return Status::crc_mismatch;
   }
+  const PayloadWords words = load_payload(frame.data);
   EcuCommand<Real> out{};
   {
-    const std::int64_t raw = static_cast<std::int64_t>(get_bits_le(frame.data, 12, 1));
-    if (raw < 0 || raw > 1) {
-      return Status::out_of_range;
-    }
-    out.cmd_valid = raw != 0;
+    const std::uint32_t raw = get_bits_le32<12, 1>(words);
+    out.cmd_valid = raw != 0U;
   }
   {
-    const std::int64_t raw = static_cast<std::int64_t>(get_bits_le(frame.data, 13, 1));
-    if (raw < 0 || raw > 1) {
-      return Status::out_of_range;
-    }
-    out.cmd_engine_stop = raw != 0;
+    const std::uint32_t raw = get_bits_le32<13, 1>(words);
+    out.cmd_engine_stop = raw != 0U;
   }
   {
-    const std::int64_t raw = sign_extend(get_bits_le(frame.data, 16, 16), 16);
+    const std::int32_t raw = sign_extend32<16>(get_bits_le32<16, 16>(words));
     if (raw < -10000 || raw > 10000) {
       return Status::out_of_range;
     }
@@ -689,17 +681,13 @@ inline Status decode(const Frame& frame, EcuCommand<Real>& msg) noexcept {
         raw, static_cast<Real>(0.0001), static_cast<Real>(0.0));
   }
   {
-    const std::int64_t raw = static_cast<std::int64_t>(get_bits_le(frame.data, 32, 16));
-    if (raw < 0 || raw > 65535) {
-      return Status::out_of_range;
-    }
+    const std::uint32_t raw = get_bits_le32<32, 16>(words);
+    // [0, 65535] is every value of the 16-bit field: nothing to check.
     out.cmd_step_echo = static_cast<std::uint16_t>(raw);
   }
   {
-    const std::int64_t raw = static_cast<std::int64_t>(get_bits_le(frame.data, 8, 4));
-    if (raw < 0 || raw > 15) {
-      return Status::out_of_range;
-    }
+    const std::uint32_t raw = get_bits_le32<8, 4>(words);
+    // [0, 15] is every value of the 4-bit field: nothing to check.
     out.alive_counter = static_cast<std::uint8_t>(raw);
   }
   msg = out;
@@ -756,31 +744,41 @@ struct PlantWheel {
 /// Encodes one PLANT_WHEEL into `frame` (ID, DLC 8, signals, alive counter, E2E CRC).
 /// Returns ok; not_finite for a NaN/inf value; out_of_range for a value (or counter) outside
 /// the DBC range or an undefined enum value. `frame` is untouched unless ok.
-/// Cost: 3 signal scalings and bit writes, 9 CRC table look-ups; no heap.
+/// Cost: 3 signal checks or scalings, 3 32-bit field writes (a shift, a mask, an OR),
+/// 9 CRC table look-ups; no 64-bit arithmetic, no heap.
 template <typename Real>
 inline Status encode(const PlantWheel<Real>& msg, Frame& frame) noexcept {
-  std::int64_t raw[3] = {};
-  Status status = Status::ok;
-  status = scale_to_raw<Real>(msg.rear_wheel_speed_rad_s,
-      static_cast<Real>(0.01), static_cast<Real>(0.0), -2000, 20000, raw[0]);
-  if (status != Status::ok) {
-    return status;
+  std::uint32_t raw[3] = {};
+  {
+    std::int32_t value = 0;
+    const Status status = scale_to_raw32<Real>(msg.rear_wheel_speed_rad_s,
+        static_cast<Real>(0.01), static_cast<Real>(0.0), -2000, 20000, value);
+    if (status != Status::ok) {
+      return status;
+    }
+    raw[0] = static_cast<std::uint32_t>(value);
   }
-  status = scale_to_raw<Real>(msg.vehicle_speed_m_s,
-      static_cast<Real>(0.01), static_cast<Real>(0.0), -500, 6000, raw[1]);
-  if (status != Status::ok) {
-    return status;
+  {
+    std::int32_t value = 0;
+    const Status status = scale_to_raw32<Real>(msg.vehicle_speed_m_s,
+        static_cast<Real>(0.01), static_cast<Real>(0.0), -500, 6000, value);
+    if (status != Status::ok) {
+      return status;
+    }
+    raw[1] = static_cast<std::uint32_t>(value);
   }
-  status = integer_to_raw(static_cast<std::int64_t>(msg.alive_counter), 0, 15, raw[2]);
-  if (status != Status::ok) {
-    return status;
+  if (static_cast<std::uint32_t>(msg.alive_counter) > 15U) {
+    return Status::out_of_range;
   }
+  raw[2] = static_cast<std::uint32_t>(msg.alive_counter);
+  PayloadWords words{};
+  put_bits_le32<16, 16>(words, raw[0]);
+  put_bits_le32<32, 16>(words, raw[1]);
+  put_bits_le32<8, 4>(words, raw[2]);
   Frame out{};
   out.id = ids::kPlantWheel;
   out.dlc = 8;
-  put_bits_le(out.data, 16, 16, static_cast<std::uint64_t>(raw[0]));
-  put_bits_le(out.data, 32, 16, static_cast<std::uint64_t>(raw[1]));
-  put_bits_le(out.data, 8, 4, static_cast<std::uint64_t>(raw[2]));
+  store_payload(words, out.data);
   // The counter was range-checked above, so protect() cannot fail here.
   static_cast<void>(e2e::protect(out, data_ids::kPlantWheel, static_cast<std::uint8_t>(raw[2])));
   frame = out;
@@ -790,7 +788,8 @@ inline Status encode(const PlantWheel<Real>& msg, Frame& frame) noexcept {
 /// Decodes one PLANT_WHEEL from `frame`. Returns wrong_id, wrong_dlc (not 8), crc_mismatch, or
 /// out_of_range (a raw value outside the DBC range or an undefined enum value); `msg` is
 /// untouched unless ok. The counter sequence is the caller's: see e2e::check().
-/// Cost: 9 CRC table look-ups, 3 bit reads and scalings; no heap.
+/// Cost: 9 CRC table look-ups, 3 32-bit field reads (a shift, a mask), 3 checks or
+/// scalings; no 64-bit arithmetic, no heap.
 template <typename Real>
 inline Status decode(const Frame& frame, PlantWheel<Real>& msg) noexcept {
   if (frame.id != ids::kPlantWheel) {
@@ -802,9 +801,10 @@ inline Status decode(const Frame& frame, PlantWheel<Real>& msg) noexcept {
   if (frame.data[kE2eCrcByte] != e2e::crc_of(frame, data_ids::kPlantWheel)) {
     return Status::crc_mismatch;
   }
+  const PayloadWords words = load_payload(frame.data);
   PlantWheel<Real> out{};
   {
-    const std::int64_t raw = sign_extend(get_bits_le(frame.data, 16, 16), 16);
+    const std::int32_t raw = sign_extend32<16>(get_bits_le32<16, 16>(words));
     if (raw < -2000 || raw > 20000) {
       return Status::out_of_range;
     }
@@ -812,7 +812,7 @@ inline Status decode(const Frame& frame, PlantWheel<Real>& msg) noexcept {
         raw, static_cast<Real>(0.01), static_cast<Real>(0.0));
   }
   {
-    const std::int64_t raw = sign_extend(get_bits_le(frame.data, 32, 16), 16);
+    const std::int32_t raw = sign_extend32<16>(get_bits_le32<32, 16>(words));
     if (raw < -500 || raw > 6000) {
       return Status::out_of_range;
     }
@@ -820,10 +820,8 @@ inline Status decode(const Frame& frame, PlantWheel<Real>& msg) noexcept {
         raw, static_cast<Real>(0.01), static_cast<Real>(0.0));
   }
   {
-    const std::int64_t raw = static_cast<std::int64_t>(get_bits_le(frame.data, 8, 4));
-    if (raw < 0 || raw > 15) {
-      return Status::out_of_range;
-    }
+    const std::uint32_t raw = get_bits_le32<8, 4>(words);
+    // [0, 15] is every value of the 4-bit field: nothing to check.
     out.alive_counter = static_cast<std::uint8_t>(raw);
   }
   msg = out;
@@ -876,31 +874,41 @@ struct PlantDemand {
 /// Encodes one PLANT_DEMAND into `frame` (ID, DLC 8, signals, alive counter, E2E CRC).
 /// Returns ok; not_finite for a NaN/inf value; out_of_range for a value (or counter) outside
 /// the DBC range or an undefined enum value. `frame` is untouched unless ok.
-/// Cost: 3 signal scalings and bit writes, 9 CRC table look-ups; no heap.
+/// Cost: 3 signal checks or scalings, 3 32-bit field writes (a shift, a mask, an OR),
+/// 9 CRC table look-ups; no 64-bit arithmetic, no heap.
 template <typename Real>
 inline Status encode(const PlantDemand<Real>& msg, Frame& frame) noexcept {
-  std::int64_t raw[3] = {};
-  Status status = Status::ok;
-  status = scale_to_raw<Real>(msg.wheel_torque_demand_nm,
-      static_cast<Real>(0.1), static_cast<Real>(0.0), -40000, 40000, raw[0]);
-  if (status != Status::ok) {
-    return status;
+  std::uint32_t raw[3] = {};
+  {
+    std::int32_t value = 0;
+    const Status status = scale_to_raw32<Real>(msg.wheel_torque_demand_nm,
+        static_cast<Real>(0.1), static_cast<Real>(0.0), -40000, 40000, value);
+    if (status != Status::ok) {
+      return status;
+    }
+    raw[0] = static_cast<std::uint32_t>(value);
   }
-  status = scale_to_raw<Real>(msg.vehicle_accel_demand_m_s2,
-      static_cast<Real>(0.001), static_cast<Real>(0.0), -10000, 10000, raw[1]);
-  if (status != Status::ok) {
-    return status;
+  {
+    std::int32_t value = 0;
+    const Status status = scale_to_raw32<Real>(msg.vehicle_accel_demand_m_s2,
+        static_cast<Real>(0.001), static_cast<Real>(0.0), -10000, 10000, value);
+    if (status != Status::ok) {
+      return status;
+    }
+    raw[1] = static_cast<std::uint32_t>(value);
   }
-  status = integer_to_raw(static_cast<std::int64_t>(msg.alive_counter), 0, 15, raw[2]);
-  if (status != Status::ok) {
-    return status;
+  if (static_cast<std::uint32_t>(msg.alive_counter) > 15U) {
+    return Status::out_of_range;
   }
+  raw[2] = static_cast<std::uint32_t>(msg.alive_counter);
+  PayloadWords words{};
+  put_bits_le32<16, 24>(words, raw[0]);
+  put_bits_le32<40, 16>(words, raw[1]);
+  put_bits_le32<8, 4>(words, raw[2]);
   Frame out{};
   out.id = ids::kPlantDemand;
   out.dlc = 8;
-  put_bits_le(out.data, 16, 24, static_cast<std::uint64_t>(raw[0]));
-  put_bits_le(out.data, 40, 16, static_cast<std::uint64_t>(raw[1]));
-  put_bits_le(out.data, 8, 4, static_cast<std::uint64_t>(raw[2]));
+  store_payload(words, out.data);
   // The counter was range-checked above, so protect() cannot fail here.
   static_cast<void>(e2e::protect(out, data_ids::kPlantDemand, static_cast<std::uint8_t>(raw[2])));
   frame = out;
@@ -910,7 +918,8 @@ inline Status encode(const PlantDemand<Real>& msg, Frame& frame) noexcept {
 /// Decodes one PLANT_DEMAND from `frame`. Returns wrong_id, wrong_dlc (not 8), crc_mismatch, or
 /// out_of_range (a raw value outside the DBC range or an undefined enum value); `msg` is
 /// untouched unless ok. The counter sequence is the caller's: see e2e::check().
-/// Cost: 9 CRC table look-ups, 3 bit reads and scalings; no heap.
+/// Cost: 9 CRC table look-ups, 3 32-bit field reads (a shift, a mask), 3 checks or
+/// scalings; no 64-bit arithmetic, no heap.
 template <typename Real>
 inline Status decode(const Frame& frame, PlantDemand<Real>& msg) noexcept {
   if (frame.id != ids::kPlantDemand) {
@@ -922,9 +931,10 @@ inline Status decode(const Frame& frame, PlantDemand<Real>& msg) noexcept {
   if (frame.data[kE2eCrcByte] != e2e::crc_of(frame, data_ids::kPlantDemand)) {
     return Status::crc_mismatch;
   }
+  const PayloadWords words = load_payload(frame.data);
   PlantDemand<Real> out{};
   {
-    const std::int64_t raw = sign_extend(get_bits_le(frame.data, 16, 24), 24);
+    const std::int32_t raw = sign_extend32<24>(get_bits_le32<16, 24>(words));
     if (raw < -40000 || raw > 40000) {
       return Status::out_of_range;
     }
@@ -932,7 +942,7 @@ inline Status decode(const Frame& frame, PlantDemand<Real>& msg) noexcept {
         raw, static_cast<Real>(0.1), static_cast<Real>(0.0));
   }
   {
-    const std::int64_t raw = sign_extend(get_bits_le(frame.data, 40, 16), 16);
+    const std::int32_t raw = sign_extend32<16>(get_bits_le32<40, 16>(words));
     if (raw < -10000 || raw > 10000) {
       return Status::out_of_range;
     }
@@ -940,10 +950,8 @@ inline Status decode(const Frame& frame, PlantDemand<Real>& msg) noexcept {
         raw, static_cast<Real>(0.001), static_cast<Real>(0.0));
   }
   {
-    const std::int64_t raw = static_cast<std::int64_t>(get_bits_le(frame.data, 8, 4));
-    if (raw < 0 || raw > 15) {
-      return Status::out_of_range;
-    }
+    const std::uint32_t raw = get_bits_le32<8, 4>(words);
+    // [0, 15] is every value of the 4-bit field: nothing to check.
     out.alive_counter = static_cast<std::uint8_t>(raw);
   }
   msg = out;
@@ -999,42 +1007,56 @@ struct PlantEngine {
 /// Encodes one PLANT_ENGINE into `frame` (ID, DLC 8, signals, alive counter, E2E CRC).
 /// Returns ok; not_finite for a NaN/inf value; out_of_range for a value (or counter) outside
 /// the DBC range or an undefined enum value. `frame` is untouched unless ok.
-/// Cost: 5 signal scalings and bit writes, 9 CRC table look-ups; no heap.
+/// Cost: 5 signal checks or scalings, 5 32-bit field writes (a shift, a mask, an OR),
+/// 9 CRC table look-ups; no 64-bit arithmetic, no heap.
 template <typename Real>
 inline Status encode(const PlantEngine<Real>& msg, Frame& frame) noexcept {
-  std::int64_t raw[5] = {};
-  Status status = Status::ok;
-  status = integer_to_raw(static_cast<std::int64_t>(msg.engine_gear), 0, 5, raw[0]);
-  if (status != Status::ok) {
-    return status;
+  std::uint32_t raw[5] = {};
+  if (static_cast<std::uint32_t>(msg.engine_gear) > 5U) {
+    return Status::out_of_range;
   }
-  status = scale_to_raw<Real>(msg.engine_speed_rpm,
-      static_cast<Real>(0.25), static_cast<Real>(0.0), 0, 32000, raw[1]);
-  if (status != Status::ok) {
-    return status;
+  raw[0] = static_cast<std::uint32_t>(msg.engine_gear);
+  {
+    std::int32_t value = 0;
+    const Status status = scale_to_raw32<Real>(msg.engine_speed_rpm,
+        static_cast<Real>(0.25), static_cast<Real>(0.0), 0, 32000, value);
+    if (status != Status::ok) {
+      return status;
+    }
+    raw[1] = static_cast<std::uint32_t>(value);
   }
-  status = scale_to_raw<Real>(msg.engine_torque_nm,
-      static_cast<Real>(0.1), static_cast<Real>(0.0), -2000, 6000, raw[2]);
-  if (status != Status::ok) {
-    return status;
+  {
+    std::int32_t value = 0;
+    const Status status = scale_to_raw32<Real>(msg.engine_torque_nm,
+        static_cast<Real>(0.1), static_cast<Real>(0.0), -2000, 6000, value);
+    if (status != Status::ok) {
+      return status;
+    }
+    raw[2] = static_cast<std::uint32_t>(value);
   }
-  status = scale_to_raw<Real>(msg.fuel_rate_g_s,
-      static_cast<Real>(0.001), static_cast<Real>(0.0), 0, 20000, raw[3]);
-  if (status != Status::ok) {
-    return status;
+  {
+    std::int32_t value = 0;
+    const Status status = scale_to_raw32<Real>(msg.fuel_rate_g_s,
+        static_cast<Real>(0.001), static_cast<Real>(0.0), 0, 20000, value);
+    if (status != Status::ok) {
+      return status;
+    }
+    raw[3] = static_cast<std::uint32_t>(value);
   }
-  status = integer_to_raw(static_cast<std::int64_t>(msg.alive_counter), 0, 15, raw[4]);
-  if (status != Status::ok) {
-    return status;
+  if (static_cast<std::uint32_t>(msg.alive_counter) > 15U) {
+    return Status::out_of_range;
   }
+  raw[4] = static_cast<std::uint32_t>(msg.alive_counter);
+  PayloadWords words{};
+  put_bits_le32<12, 4>(words, raw[0]);
+  put_bits_le32<16, 16>(words, raw[1]);
+  put_bits_le32<32, 16>(words, raw[2]);
+  put_bits_le32<48, 16>(words, raw[3]);
+  put_bits_le32<8, 4>(words, raw[4]);
   Frame out{};
   out.id = ids::kPlantEngine;
   out.dlc = 8;
-  put_bits_le(out.data, 12, 4, static_cast<std::uint64_t>(raw[0]));
-  put_bits_le(out.data, 16, 16, static_cast<std::uint64_t>(raw[1]));
-  put_bits_le(out.data, 32, 16, static_cast<std::uint64_t>(raw[2]));
-  put_bits_le(out.data, 48, 16, static_cast<std::uint64_t>(raw[3]));
-  put_bits_le(out.data, 8, 4, static_cast<std::uint64_t>(raw[4]));
+  store_payload(words, out.data);
   // The counter was range-checked above, so protect() cannot fail here.
   static_cast<void>(e2e::protect(out, data_ids::kPlantEngine, static_cast<std::uint8_t>(raw[4])));
   frame = out;
@@ -1044,7 +1066,8 @@ inline Status encode(const PlantEngine<Real>& msg, Frame& frame) noexcept {
 /// Decodes one PLANT_ENGINE from `frame`. Returns wrong_id, wrong_dlc (not 8), crc_mismatch, or
 /// out_of_range (a raw value outside the DBC range or an undefined enum value); `msg` is
 /// untouched unless ok. The counter sequence is the caller's: see e2e::check().
-/// Cost: 9 CRC table look-ups, 5 bit reads and scalings; no heap.
+/// Cost: 9 CRC table look-ups, 5 32-bit field reads (a shift, a mask), 5 checks or
+/// scalings; no 64-bit arithmetic, no heap.
 template <typename Real>
 inline Status decode(const Frame& frame, PlantEngine<Real>& msg) noexcept {
   if (frame.id != ids::kPlantEngine) {
@@ -1056,24 +1079,25 @@ inline Status decode(const Frame& frame, PlantEngine<Real>& msg) noexcept {
   if (frame.data[kE2eCrcByte] != e2e::crc_of(frame, data_ids::kPlantEngine)) {
     return Status::crc_mismatch;
   }
+  const PayloadWords words = load_payload(frame.data);
   PlantEngine<Real> out{};
   {
-    const std::int64_t raw = static_cast<std::int64_t>(get_bits_le(frame.data, 12, 4));
-    if (raw < 0 || raw > 5) {
+    const std::uint32_t raw = get_bits_le32<12, 4>(words);
+    if (raw > 5U) {
       return Status::out_of_range;
     }
     out.engine_gear = static_cast<std::uint8_t>(raw);
   }
   {
-    const std::int64_t raw = static_cast<std::int64_t>(get_bits_le(frame.data, 16, 16));
-    if (raw < 0 || raw > 32000) {
+    const std::uint32_t raw = get_bits_le32<16, 16>(words);
+    if (raw > 32000U) {
       return Status::out_of_range;
     }
     out.engine_speed_rpm = raw_to_scaled<Real>(
         raw, static_cast<Real>(0.25), static_cast<Real>(0.0));
   }
   {
-    const std::int64_t raw = sign_extend(get_bits_le(frame.data, 32, 16), 16);
+    const std::int32_t raw = sign_extend32<16>(get_bits_le32<32, 16>(words));
     if (raw < -2000 || raw > 6000) {
       return Status::out_of_range;
     }
@@ -1081,18 +1105,16 @@ inline Status decode(const Frame& frame, PlantEngine<Real>& msg) noexcept {
         raw, static_cast<Real>(0.1), static_cast<Real>(0.0));
   }
   {
-    const std::int64_t raw = static_cast<std::int64_t>(get_bits_le(frame.data, 48, 16));
-    if (raw < 0 || raw > 20000) {
+    const std::uint32_t raw = get_bits_le32<48, 16>(words);
+    if (raw > 20000U) {
       return Status::out_of_range;
     }
     out.fuel_rate_g_s = raw_to_scaled<Real>(
         raw, static_cast<Real>(0.001), static_cast<Real>(0.0));
   }
   {
-    const std::int64_t raw = static_cast<std::int64_t>(get_bits_le(frame.data, 8, 4));
-    if (raw < 0 || raw > 15) {
-      return Status::out_of_range;
-    }
+    const std::uint32_t raw = get_bits_le32<8, 4>(words);
+    // [0, 15] is every value of the 4-bit field: nothing to check.
     out.alive_counter = static_cast<std::uint8_t>(raw);
   }
   msg = out;
@@ -1152,37 +1174,51 @@ struct PlantCvt {
 /// Encodes one PLANT_CVT into `frame` (ID, DLC 8, signals, alive counter, E2E CRC).
 /// Returns ok; not_finite for a NaN/inf value; out_of_range for a value (or counter) outside
 /// the DBC range or an undefined enum value. `frame` is untouched unless ok.
-/// Cost: 4 signal scalings and bit writes, 9 CRC table look-ups; no heap.
+/// Cost: 4 signal checks or scalings, 4 32-bit field writes (a shift, a mask, an OR),
+/// 9 CRC table look-ups; no 64-bit arithmetic, no heap.
 template <typename Real>
 inline Status encode(const PlantCvt<Real>& msg, Frame& frame) noexcept {
-  std::int64_t raw[4] = {};
-  Status status = Status::ok;
-  status = scale_to_raw<Real>(msg.motor_swash_ratio,
-      static_cast<Real>(0.0001), static_cast<Real>(0.0), -10000, 10000, raw[0]);
-  if (status != Status::ok) {
-    return status;
+  std::uint32_t raw[4] = {};
+  {
+    std::int32_t value = 0;
+    const Status status = scale_to_raw32<Real>(msg.motor_swash_ratio,
+        static_cast<Real>(0.0001), static_cast<Real>(0.0), -10000, 10000, value);
+    if (status != Status::ok) {
+      return status;
+    }
+    raw[0] = static_cast<std::uint32_t>(value);
   }
-  status = scale_to_raw<Real>(msg.pump_swash_ratio,
-      static_cast<Real>(0.0001), static_cast<Real>(0.0), -10000, 10000, raw[1]);
-  if (status != Status::ok) {
-    return status;
+  {
+    std::int32_t value = 0;
+    const Status status = scale_to_raw32<Real>(msg.pump_swash_ratio,
+        static_cast<Real>(0.0001), static_cast<Real>(0.0), -10000, 10000, value);
+    if (status != Status::ok) {
+      return status;
+    }
+    raw[1] = static_cast<std::uint32_t>(value);
   }
-  status = scale_to_raw<Real>(msg.cvt_pressure_bar,
-      static_cast<Real>(0.1), static_cast<Real>(0.0), 0, 5000, raw[2]);
-  if (status != Status::ok) {
-    return status;
+  {
+    std::int32_t value = 0;
+    const Status status = scale_to_raw32<Real>(msg.cvt_pressure_bar,
+        static_cast<Real>(0.1), static_cast<Real>(0.0), 0, 5000, value);
+    if (status != Status::ok) {
+      return status;
+    }
+    raw[2] = static_cast<std::uint32_t>(value);
   }
-  status = integer_to_raw(static_cast<std::int64_t>(msg.alive_counter), 0, 15, raw[3]);
-  if (status != Status::ok) {
-    return status;
+  if (static_cast<std::uint32_t>(msg.alive_counter) > 15U) {
+    return Status::out_of_range;
   }
+  raw[3] = static_cast<std::uint32_t>(msg.alive_counter);
+  PayloadWords words{};
+  put_bits_le32<16, 16>(words, raw[0]);
+  put_bits_le32<32, 16>(words, raw[1]);
+  put_bits_le32<48, 16>(words, raw[2]);
+  put_bits_le32<8, 4>(words, raw[3]);
   Frame out{};
   out.id = ids::kPlantCvt;
   out.dlc = 8;
-  put_bits_le(out.data, 16, 16, static_cast<std::uint64_t>(raw[0]));
-  put_bits_le(out.data, 32, 16, static_cast<std::uint64_t>(raw[1]));
-  put_bits_le(out.data, 48, 16, static_cast<std::uint64_t>(raw[2]));
-  put_bits_le(out.data, 8, 4, static_cast<std::uint64_t>(raw[3]));
+  store_payload(words, out.data);
   // The counter was range-checked above, so protect() cannot fail here.
   static_cast<void>(e2e::protect(out, data_ids::kPlantCvt, static_cast<std::uint8_t>(raw[3])));
   frame = out;
@@ -1192,7 +1228,8 @@ inline Status encode(const PlantCvt<Real>& msg, Frame& frame) noexcept {
 /// Decodes one PLANT_CVT from `frame`. Returns wrong_id, wrong_dlc (not 8), crc_mismatch, or
 /// out_of_range (a raw value outside the DBC range or an undefined enum value); `msg` is
 /// untouched unless ok. The counter sequence is the caller's: see e2e::check().
-/// Cost: 9 CRC table look-ups, 4 bit reads and scalings; no heap.
+/// Cost: 9 CRC table look-ups, 4 32-bit field reads (a shift, a mask), 4 checks or
+/// scalings; no 64-bit arithmetic, no heap.
 template <typename Real>
 inline Status decode(const Frame& frame, PlantCvt<Real>& msg) noexcept {
   if (frame.id != ids::kPlantCvt) {
@@ -1204,9 +1241,10 @@ inline Status decode(const Frame& frame, PlantCvt<Real>& msg) noexcept {
   if (frame.data[kE2eCrcByte] != e2e::crc_of(frame, data_ids::kPlantCvt)) {
     return Status::crc_mismatch;
   }
+  const PayloadWords words = load_payload(frame.data);
   PlantCvt<Real> out{};
   {
-    const std::int64_t raw = sign_extend(get_bits_le(frame.data, 16, 16), 16);
+    const std::int32_t raw = sign_extend32<16>(get_bits_le32<16, 16>(words));
     if (raw < -10000 || raw > 10000) {
       return Status::out_of_range;
     }
@@ -1214,7 +1252,7 @@ inline Status decode(const Frame& frame, PlantCvt<Real>& msg) noexcept {
         raw, static_cast<Real>(0.0001), static_cast<Real>(0.0));
   }
   {
-    const std::int64_t raw = sign_extend(get_bits_le(frame.data, 32, 16), 16);
+    const std::int32_t raw = sign_extend32<16>(get_bits_le32<32, 16>(words));
     if (raw < -10000 || raw > 10000) {
       return Status::out_of_range;
     }
@@ -1222,18 +1260,16 @@ inline Status decode(const Frame& frame, PlantCvt<Real>& msg) noexcept {
         raw, static_cast<Real>(0.0001), static_cast<Real>(0.0));
   }
   {
-    const std::int64_t raw = static_cast<std::int64_t>(get_bits_le(frame.data, 48, 16));
-    if (raw < 0 || raw > 5000) {
+    const std::uint32_t raw = get_bits_le32<48, 16>(words);
+    if (raw > 5000U) {
       return Status::out_of_range;
     }
     out.cvt_pressure_bar = raw_to_scaled<Real>(
         raw, static_cast<Real>(0.1), static_cast<Real>(0.0));
   }
   {
-    const std::int64_t raw = static_cast<std::int64_t>(get_bits_le(frame.data, 8, 4));
-    if (raw < 0 || raw > 15) {
-      return Status::out_of_range;
-    }
+    const std::uint32_t raw = get_bits_le32<8, 4>(words);
+    // [0, 15] is every value of the 4-bit field: nothing to check.
     out.alive_counter = static_cast<std::uint8_t>(raw);
   }
   msg = out;
@@ -1292,37 +1328,51 @@ struct PlantAccum {
 /// Encodes one PLANT_ACCUM into `frame` (ID, DLC 8, signals, alive counter, E2E CRC).
 /// Returns ok; not_finite for a NaN/inf value; out_of_range for a value (or counter) outside
 /// the DBC range or an undefined enum value. `frame` is untouched unless ok.
-/// Cost: 4 signal scalings and bit writes, 9 CRC table look-ups; no heap.
+/// Cost: 4 signal checks or scalings, 4 32-bit field writes (a shift, a mask, an OR),
+/// 9 CRC table look-ups; no 64-bit arithmetic, no heap.
 template <typename Real>
 inline Status encode(const PlantAccum<Real>& msg, Frame& frame) noexcept {
-  std::int64_t raw[4] = {};
-  Status status = Status::ok;
-  status = scale_to_raw<Real>(msg.accum_pressure_bar,
-      static_cast<Real>(0.1), static_cast<Real>(0.0), 0, 5000, raw[0]);
-  if (status != Status::ok) {
-    return status;
+  std::uint32_t raw[4] = {};
+  {
+    std::int32_t value = 0;
+    const Status status = scale_to_raw32<Real>(msg.accum_pressure_bar,
+        static_cast<Real>(0.1), static_cast<Real>(0.0), 0, 5000, value);
+    if (status != Status::ok) {
+      return status;
+    }
+    raw[0] = static_cast<std::uint32_t>(value);
   }
-  status = scale_to_raw<Real>(msg.accum_soc,
-      static_cast<Real>(0.0001), static_cast<Real>(0.0), 0, 10000, raw[1]);
-  if (status != Status::ok) {
-    return status;
+  {
+    std::int32_t value = 0;
+    const Status status = scale_to_raw32<Real>(msg.accum_soc,
+        static_cast<Real>(0.0001), static_cast<Real>(0.0), 0, 10000, value);
+    if (status != Status::ok) {
+      return status;
+    }
+    raw[1] = static_cast<std::uint32_t>(value);
   }
-  status = scale_to_raw<Real>(msg.brake_torque_demand_nm,
-      static_cast<Real>(0.1), static_cast<Real>(0.0), 0, 40000, raw[2]);
-  if (status != Status::ok) {
-    return status;
+  {
+    std::int32_t value = 0;
+    const Status status = scale_to_raw32<Real>(msg.brake_torque_demand_nm,
+        static_cast<Real>(0.1), static_cast<Real>(0.0), 0, 40000, value);
+    if (status != Status::ok) {
+      return status;
+    }
+    raw[2] = static_cast<std::uint32_t>(value);
   }
-  status = integer_to_raw(static_cast<std::int64_t>(msg.alive_counter), 0, 15, raw[3]);
-  if (status != Status::ok) {
-    return status;
+  if (static_cast<std::uint32_t>(msg.alive_counter) > 15U) {
+    return Status::out_of_range;
   }
+  raw[3] = static_cast<std::uint32_t>(msg.alive_counter);
+  PayloadWords words{};
+  put_bits_le32<16, 16>(words, raw[0]);
+  put_bits_le32<32, 16>(words, raw[1]);
+  put_bits_le32<48, 16>(words, raw[2]);
+  put_bits_le32<8, 4>(words, raw[3]);
   Frame out{};
   out.id = ids::kPlantAccum;
   out.dlc = 8;
-  put_bits_le(out.data, 16, 16, static_cast<std::uint64_t>(raw[0]));
-  put_bits_le(out.data, 32, 16, static_cast<std::uint64_t>(raw[1]));
-  put_bits_le(out.data, 48, 16, static_cast<std::uint64_t>(raw[2]));
-  put_bits_le(out.data, 8, 4, static_cast<std::uint64_t>(raw[3]));
+  store_payload(words, out.data);
   // The counter was range-checked above, so protect() cannot fail here.
   static_cast<void>(e2e::protect(out, data_ids::kPlantAccum, static_cast<std::uint8_t>(raw[3])));
   frame = out;
@@ -1332,7 +1382,8 @@ inline Status encode(const PlantAccum<Real>& msg, Frame& frame) noexcept {
 /// Decodes one PLANT_ACCUM from `frame`. Returns wrong_id, wrong_dlc (not 8), crc_mismatch, or
 /// out_of_range (a raw value outside the DBC range or an undefined enum value); `msg` is
 /// untouched unless ok. The counter sequence is the caller's: see e2e::check().
-/// Cost: 9 CRC table look-ups, 4 bit reads and scalings; no heap.
+/// Cost: 9 CRC table look-ups, 4 32-bit field reads (a shift, a mask), 4 checks or
+/// scalings; no 64-bit arithmetic, no heap.
 template <typename Real>
 inline Status decode(const Frame& frame, PlantAccum<Real>& msg) noexcept {
   if (frame.id != ids::kPlantAccum) {
@@ -1344,36 +1395,35 @@ inline Status decode(const Frame& frame, PlantAccum<Real>& msg) noexcept {
   if (frame.data[kE2eCrcByte] != e2e::crc_of(frame, data_ids::kPlantAccum)) {
     return Status::crc_mismatch;
   }
+  const PayloadWords words = load_payload(frame.data);
   PlantAccum<Real> out{};
   {
-    const std::int64_t raw = static_cast<std::int64_t>(get_bits_le(frame.data, 16, 16));
-    if (raw < 0 || raw > 5000) {
+    const std::uint32_t raw = get_bits_le32<16, 16>(words);
+    if (raw > 5000U) {
       return Status::out_of_range;
     }
     out.accum_pressure_bar = raw_to_scaled<Real>(
         raw, static_cast<Real>(0.1), static_cast<Real>(0.0));
   }
   {
-    const std::int64_t raw = static_cast<std::int64_t>(get_bits_le(frame.data, 32, 16));
-    if (raw < 0 || raw > 10000) {
+    const std::uint32_t raw = get_bits_le32<32, 16>(words);
+    if (raw > 10000U) {
       return Status::out_of_range;
     }
     out.accum_soc = raw_to_scaled<Real>(
         raw, static_cast<Real>(0.0001), static_cast<Real>(0.0));
   }
   {
-    const std::int64_t raw = static_cast<std::int64_t>(get_bits_le(frame.data, 48, 16));
-    if (raw < 0 || raw > 40000) {
+    const std::uint32_t raw = get_bits_le32<48, 16>(words);
+    if (raw > 40000U) {
       return Status::out_of_range;
     }
     out.brake_torque_demand_nm = raw_to_scaled<Real>(
         raw, static_cast<Real>(0.1), static_cast<Real>(0.0));
   }
   {
-    const std::int64_t raw = static_cast<std::int64_t>(get_bits_le(frame.data, 8, 4));
-    if (raw < 0 || raw > 15) {
-      return Status::out_of_range;
-    }
+    const std::uint32_t raw = get_bits_le32<8, 4>(words);
+    // [0, 15] is every value of the 4-bit field: nothing to check.
     out.alive_counter = static_cast<std::uint8_t>(raw);
   }
   msg = out;
@@ -1447,64 +1497,59 @@ struct EcuEnergy {
 /// Encodes one ECU_ENERGY into `frame` (ID, DLC 8, signals, alive counter, E2E CRC).
 /// Returns ok; not_finite for a NaN/inf value; out_of_range for a value (or counter) outside
 /// the DBC range or an undefined enum value. `frame` is untouched unless ok.
-/// Cost: 9 signal scalings and bit writes, 9 CRC table look-ups; no heap.
+/// Cost: 9 signal checks or scalings, 9 32-bit field writes (a shift, a mask, an OR),
+/// 9 CRC table look-ups; no 64-bit arithmetic, no heap.
 template <typename Real>
 inline Status encode(const EcuEnergy<Real>& msg, Frame& frame) noexcept {
-  std::int64_t raw[9] = {};
-  Status status = Status::ok;
+  std::uint32_t raw[9] = {};
   if (!is_energy_mode_value(static_cast<std::int64_t>(msg.energy_mode))) {
     return Status::out_of_range;
   }
-  status = integer_to_raw(static_cast<std::int64_t>(msg.energy_mode), 0, 7, raw[0]);
-  if (status != Status::ok) {
-    return status;
+  if (static_cast<std::uint32_t>(msg.energy_mode) > 7U) {
+    return Status::out_of_range;
   }
-  status = integer_to_raw(msg.flt_accum_timeout ? 1 : 0, 0, 1, raw[1]);
-  if (status != Status::ok) {
-    return status;
+  raw[0] = static_cast<std::uint32_t>(msg.energy_mode);
+  raw[1] = (msg.flt_accum_timeout ? 1U : 0U);
+  raw[2] = (msg.flt_accum_crc ? 1U : 0U);
+  raw[3] = (msg.flt_accum_counter ? 1U : 0U);
+  raw[4] = (msg.flt_accum_dlc ? 1U : 0U);
+  raw[5] = (msg.flt_accum_range ? 1U : 0U);
+  {
+    std::int32_t value = 0;
+    const Status status = scale_to_raw32<Real>(msg.equivalence_factor,
+        static_cast<Real>(0.001), static_cast<Real>(0.0), 0, 60000, value);
+    if (status != Status::ok) {
+      return status;
+    }
+    raw[6] = static_cast<std::uint32_t>(value);
   }
-  status = integer_to_raw(msg.flt_accum_crc ? 1 : 0, 0, 1, raw[2]);
-  if (status != Status::ok) {
-    return status;
+  {
+    std::int32_t value = 0;
+    const Status status = scale_to_raw32<Real>(msg.equivalent_fuel_rate_g_s,
+        static_cast<Real>(0.001), static_cast<Real>(0.0), 0, 60000, value);
+    if (status != Status::ok) {
+      return status;
+    }
+    raw[7] = static_cast<std::uint32_t>(value);
   }
-  status = integer_to_raw(msg.flt_accum_counter ? 1 : 0, 0, 1, raw[3]);
-  if (status != Status::ok) {
-    return status;
+  if (static_cast<std::uint32_t>(msg.alive_counter) > 15U) {
+    return Status::out_of_range;
   }
-  status = integer_to_raw(msg.flt_accum_dlc ? 1 : 0, 0, 1, raw[4]);
-  if (status != Status::ok) {
-    return status;
-  }
-  status = integer_to_raw(msg.flt_accum_range ? 1 : 0, 0, 1, raw[5]);
-  if (status != Status::ok) {
-    return status;
-  }
-  status = scale_to_raw<Real>(msg.equivalence_factor,
-      static_cast<Real>(0.001), static_cast<Real>(0.0), 0, 60000, raw[6]);
-  if (status != Status::ok) {
-    return status;
-  }
-  status = scale_to_raw<Real>(msg.equivalent_fuel_rate_g_s,
-      static_cast<Real>(0.001), static_cast<Real>(0.0), 0, 60000, raw[7]);
-  if (status != Status::ok) {
-    return status;
-  }
-  status = integer_to_raw(static_cast<std::int64_t>(msg.alive_counter), 0, 15, raw[8]);
-  if (status != Status::ok) {
-    return status;
-  }
+  raw[8] = static_cast<std::uint32_t>(msg.alive_counter);
+  PayloadWords words{};
+  put_bits_le32<12, 4>(words, raw[0]);
+  put_bits_le32<16, 1>(words, raw[1]);
+  put_bits_le32<17, 1>(words, raw[2]);
+  put_bits_le32<18, 1>(words, raw[3]);
+  put_bits_le32<19, 1>(words, raw[4]);
+  put_bits_le32<20, 1>(words, raw[5]);
+  put_bits_le32<24, 16>(words, raw[6]);
+  put_bits_le32<40, 16>(words, raw[7]);
+  put_bits_le32<8, 4>(words, raw[8]);
   Frame out{};
   out.id = ids::kEcuEnergy;
   out.dlc = 8;
-  put_bits_le(out.data, 12, 4, static_cast<std::uint64_t>(raw[0]));
-  put_bits_le(out.data, 16, 1, static_cast<std::uint64_t>(raw[1]));
-  put_bits_le(out.data, 17, 1, static_cast<std::uint64_t>(raw[2]));
-  put_bits_le(out.data, 18, 1, static_cast<std::uint64_t>(raw[3]));
-  put_bits_le(out.data, 19, 1, static_cast<std::uint64_t>(raw[4]));
-  put_bits_le(out.data, 20, 1, static_cast<std::uint64_t>(raw[5]));
-  put_bits_le(out.data, 24, 16, static_cast<std::uint64_t>(raw[6]));
-  put_bits_le(out.data, 40, 16, static_cast<std::uint64_t>(raw[7]));
-  put_bits_le(out.data, 8, 4, static_cast<std::uint64_t>(raw[8]));
+  store_payload(words, out.data);
   // The counter was range-checked above, so protect() cannot fail here.
   static_cast<void>(e2e::protect(out, data_ids::kEcuEnergy, static_cast<std::uint8_t>(raw[8])));
   frame = out;
@@ -1514,7 +1559,8 @@ inline Status encode(const EcuEnergy<Real>& msg, Frame& frame) noexcept {
 /// Decodes one ECU_ENERGY from `frame`. Returns wrong_id, wrong_dlc (not 8), crc_mismatch, or
 /// out_of_range (a raw value outside the DBC range or an undefined enum value); `msg` is
 /// untouched unless ok. The counter sequence is the caller's: see e2e::check().
-/// Cost: 9 CRC table look-ups, 9 bit reads and scalings; no heap.
+/// Cost: 9 CRC table look-ups, 9 32-bit field reads (a shift, a mask), 9 checks or
+/// scalings; no 64-bit arithmetic, no heap.
 template <typename Real>
 inline Status decode(const Frame& frame, EcuEnergy<Real>& msg) noexcept {
   if (frame.id != ids::kEcuEnergy) {
@@ -1526,70 +1572,54 @@ inline Status decode(const Frame& frame, EcuEnergy<Real>& msg) noexcept {
   if (frame.data[kE2eCrcByte] != e2e::crc_of(frame, data_ids::kEcuEnergy)) {
     return Status::crc_mismatch;
   }
+  const PayloadWords words = load_payload(frame.data);
   EcuEnergy<Real> out{};
   {
-    const std::int64_t raw = static_cast<std::int64_t>(get_bits_le(frame.data, 12, 4));
+    const std::uint32_t raw = get_bits_le32<12, 4>(words);
     if (!is_energy_mode_value(raw)) {
       return Status::out_of_range;
     }
     out.energy_mode = static_cast<EnergyMode>(raw);
   }
   {
-    const std::int64_t raw = static_cast<std::int64_t>(get_bits_le(frame.data, 16, 1));
-    if (raw < 0 || raw > 1) {
-      return Status::out_of_range;
-    }
-    out.flt_accum_timeout = raw != 0;
+    const std::uint32_t raw = get_bits_le32<16, 1>(words);
+    out.flt_accum_timeout = raw != 0U;
   }
   {
-    const std::int64_t raw = static_cast<std::int64_t>(get_bits_le(frame.data, 17, 1));
-    if (raw < 0 || raw > 1) {
-      return Status::out_of_range;
-    }
-    out.flt_accum_crc = raw != 0;
+    const std::uint32_t raw = get_bits_le32<17, 1>(words);
+    out.flt_accum_crc = raw != 0U;
   }
   {
-    const std::int64_t raw = static_cast<std::int64_t>(get_bits_le(frame.data, 18, 1));
-    if (raw < 0 || raw > 1) {
-      return Status::out_of_range;
-    }
-    out.flt_accum_counter = raw != 0;
+    const std::uint32_t raw = get_bits_le32<18, 1>(words);
+    out.flt_accum_counter = raw != 0U;
   }
   {
-    const std::int64_t raw = static_cast<std::int64_t>(get_bits_le(frame.data, 19, 1));
-    if (raw < 0 || raw > 1) {
-      return Status::out_of_range;
-    }
-    out.flt_accum_dlc = raw != 0;
+    const std::uint32_t raw = get_bits_le32<19, 1>(words);
+    out.flt_accum_dlc = raw != 0U;
   }
   {
-    const std::int64_t raw = static_cast<std::int64_t>(get_bits_le(frame.data, 20, 1));
-    if (raw < 0 || raw > 1) {
-      return Status::out_of_range;
-    }
-    out.flt_accum_range = raw != 0;
+    const std::uint32_t raw = get_bits_le32<20, 1>(words);
+    out.flt_accum_range = raw != 0U;
   }
   {
-    const std::int64_t raw = static_cast<std::int64_t>(get_bits_le(frame.data, 24, 16));
-    if (raw < 0 || raw > 60000) {
+    const std::uint32_t raw = get_bits_le32<24, 16>(words);
+    if (raw > 60000U) {
       return Status::out_of_range;
     }
     out.equivalence_factor = raw_to_scaled<Real>(
         raw, static_cast<Real>(0.001), static_cast<Real>(0.0));
   }
   {
-    const std::int64_t raw = static_cast<std::int64_t>(get_bits_le(frame.data, 40, 16));
-    if (raw < 0 || raw > 60000) {
+    const std::uint32_t raw = get_bits_le32<40, 16>(words);
+    if (raw > 60000U) {
       return Status::out_of_range;
     }
     out.equivalent_fuel_rate_g_s = raw_to_scaled<Real>(
         raw, static_cast<Real>(0.001), static_cast<Real>(0.0));
   }
   {
-    const std::int64_t raw = static_cast<std::int64_t>(get_bits_le(frame.data, 8, 4));
-    if (raw < 0 || raw > 15) {
-      return Status::out_of_range;
-    }
+    const std::uint32_t raw = get_bits_le32<8, 4>(words);
+    // [0, 15] is every value of the 4-bit field: nothing to check.
     out.alive_counter = static_cast<std::uint8_t>(raw);
   }
   msg = out;
@@ -1724,172 +1754,107 @@ struct EcuStatus {
 /// Encodes one ECU_STATUS into `frame` (ID, DLC 8, signals, alive counter, E2E CRC).
 /// Returns ok; not_finite for a NaN/inf value; out_of_range for a value (or counter) outside
 /// the DBC range or an undefined enum value. `frame` is untouched unless ok.
-/// Cost: 30 signal scalings and bit writes, 9 CRC table look-ups; no heap.
+/// Cost: 30 signal checks or scalings, 30 32-bit field writes (a shift, a mask, an OR),
+/// 9 CRC table look-ups; no 64-bit arithmetic, no heap.
 template <typename Real>
 inline Status encode(const EcuStatus<Real>& msg, Frame& frame) noexcept {
-  std::int64_t raw[30] = {};
-  Status status = Status::ok;
+  std::uint32_t raw[30] = {};
   if (!is_ecu_state_value(static_cast<std::int64_t>(msg.ecu_state))) {
     return Status::out_of_range;
   }
-  status = integer_to_raw(static_cast<std::int64_t>(msg.ecu_state), 0, 3, raw[0]);
-  if (status != Status::ok) {
-    return status;
+  if (static_cast<std::uint32_t>(msg.ecu_state) > 3U) {
+    return Status::out_of_range;
   }
-  status = integer_to_raw(msg.flt_sync_timeout ? 1 : 0, 0, 1, raw[1]);
-  if (status != Status::ok) {
-    return status;
-  }
-  status = integer_to_raw(msg.flt_sync_crc ? 1 : 0, 0, 1, raw[2]);
-  if (status != Status::ok) {
-    return status;
-  }
-  status = integer_to_raw(msg.flt_sync_counter ? 1 : 0, 0, 1, raw[3]);
-  if (status != Status::ok) {
-    return status;
-  }
-  status = integer_to_raw(msg.flt_sync_dlc ? 1 : 0, 0, 1, raw[4]);
-  if (status != Status::ok) {
-    return status;
-  }
-  status = integer_to_raw(msg.flt_sync_range ? 1 : 0, 0, 1, raw[5]);
-  if (status != Status::ok) {
-    return status;
-  }
-  status = integer_to_raw(msg.flt_wheel_timeout ? 1 : 0, 0, 1, raw[6]);
-  if (status != Status::ok) {
-    return status;
-  }
-  status = integer_to_raw(msg.flt_wheel_crc ? 1 : 0, 0, 1, raw[7]);
-  if (status != Status::ok) {
-    return status;
-  }
-  status = integer_to_raw(msg.flt_wheel_counter ? 1 : 0, 0, 1, raw[8]);
-  if (status != Status::ok) {
-    return status;
-  }
-  status = integer_to_raw(msg.flt_wheel_dlc ? 1 : 0, 0, 1, raw[9]);
-  if (status != Status::ok) {
-    return status;
-  }
-  status = integer_to_raw(msg.flt_wheel_range ? 1 : 0, 0, 1, raw[10]);
-  if (status != Status::ok) {
-    return status;
-  }
-  status = integer_to_raw(msg.flt_demand_timeout ? 1 : 0, 0, 1, raw[11]);
-  if (status != Status::ok) {
-    return status;
-  }
-  status = integer_to_raw(msg.flt_demand_crc ? 1 : 0, 0, 1, raw[12]);
-  if (status != Status::ok) {
-    return status;
-  }
-  status = integer_to_raw(msg.flt_demand_counter ? 1 : 0, 0, 1, raw[13]);
-  if (status != Status::ok) {
-    return status;
-  }
-  status = integer_to_raw(msg.flt_demand_dlc ? 1 : 0, 0, 1, raw[14]);
-  if (status != Status::ok) {
-    return status;
-  }
-  status = integer_to_raw(msg.flt_demand_range ? 1 : 0, 0, 1, raw[15]);
-  if (status != Status::ok) {
-    return status;
-  }
-  status = integer_to_raw(msg.flt_engine_timeout ? 1 : 0, 0, 1, raw[16]);
-  if (status != Status::ok) {
-    return status;
-  }
-  status = integer_to_raw(msg.flt_engine_crc ? 1 : 0, 0, 1, raw[17]);
-  if (status != Status::ok) {
-    return status;
-  }
-  status = integer_to_raw(msg.flt_engine_counter ? 1 : 0, 0, 1, raw[18]);
-  if (status != Status::ok) {
-    return status;
-  }
-  status = integer_to_raw(msg.flt_engine_dlc ? 1 : 0, 0, 1, raw[19]);
-  if (status != Status::ok) {
-    return status;
-  }
-  status = integer_to_raw(msg.flt_engine_range ? 1 : 0, 0, 1, raw[20]);
-  if (status != Status::ok) {
-    return status;
-  }
-  status = integer_to_raw(msg.flt_cvt_timeout ? 1 : 0, 0, 1, raw[21]);
-  if (status != Status::ok) {
-    return status;
-  }
-  status = integer_to_raw(msg.flt_cvt_crc ? 1 : 0, 0, 1, raw[22]);
-  if (status != Status::ok) {
-    return status;
-  }
-  status = integer_to_raw(msg.flt_cvt_counter ? 1 : 0, 0, 1, raw[23]);
-  if (status != Status::ok) {
-    return status;
-  }
-  status = integer_to_raw(msg.flt_cvt_dlc ? 1 : 0, 0, 1, raw[24]);
-  if (status != Status::ok) {
-    return status;
-  }
-  status = integer_to_raw(msg.flt_cvt_range ? 1 : 0, 0, 1, raw[25]);
-  if (status != Status::ok) {
-    return status;
-  }
+  raw[0] = static_cast<std::uint32_t>(msg.ecu_state);
+  raw[1] = (msg.flt_sync_timeout ? 1U : 0U);
+  raw[2] = (msg.flt_sync_crc ? 1U : 0U);
+  raw[3] = (msg.flt_sync_counter ? 1U : 0U);
+  raw[4] = (msg.flt_sync_dlc ? 1U : 0U);
+  raw[5] = (msg.flt_sync_range ? 1U : 0U);
+  raw[6] = (msg.flt_wheel_timeout ? 1U : 0U);
+  raw[7] = (msg.flt_wheel_crc ? 1U : 0U);
+  raw[8] = (msg.flt_wheel_counter ? 1U : 0U);
+  raw[9] = (msg.flt_wheel_dlc ? 1U : 0U);
+  raw[10] = (msg.flt_wheel_range ? 1U : 0U);
+  raw[11] = (msg.flt_demand_timeout ? 1U : 0U);
+  raw[12] = (msg.flt_demand_crc ? 1U : 0U);
+  raw[13] = (msg.flt_demand_counter ? 1U : 0U);
+  raw[14] = (msg.flt_demand_dlc ? 1U : 0U);
+  raw[15] = (msg.flt_demand_range ? 1U : 0U);
+  raw[16] = (msg.flt_engine_timeout ? 1U : 0U);
+  raw[17] = (msg.flt_engine_crc ? 1U : 0U);
+  raw[18] = (msg.flt_engine_counter ? 1U : 0U);
+  raw[19] = (msg.flt_engine_dlc ? 1U : 0U);
+  raw[20] = (msg.flt_engine_range ? 1U : 0U);
+  raw[21] = (msg.flt_cvt_timeout ? 1U : 0U);
+  raw[22] = (msg.flt_cvt_crc ? 1U : 0U);
+  raw[23] = (msg.flt_cvt_counter ? 1U : 0U);
+  raw[24] = (msg.flt_cvt_dlc ? 1U : 0U);
+  raw[25] = (msg.flt_cvt_range ? 1U : 0U);
   if (!is_inactive_reason_value(static_cast<std::int64_t>(msg.inactive_reason))) {
     return Status::out_of_range;
   }
-  status = integer_to_raw(static_cast<std::int64_t>(msg.inactive_reason), 0, 6, raw[26]);
-  if (status != Status::ok) {
-    return status;
+  if (static_cast<std::uint32_t>(msg.inactive_reason) > 6U) {
+    return Status::out_of_range;
   }
-  status = scale_to_raw<Real>(msg.pred_eff_overall_pct,
-      static_cast<Real>(0.2), static_cast<Real>(0.0), 0, 500, raw[27]);
-  if (status != Status::ok) {
-    return status;
+  raw[26] = static_cast<std::uint32_t>(msg.inactive_reason);
+  {
+    std::int32_t value = 0;
+    const Status status = scale_to_raw32<Real>(msg.pred_eff_overall_pct,
+        static_cast<Real>(0.2), static_cast<Real>(0.0), 0, 500, value);
+    if (status != Status::ok) {
+      return status;
+    }
+    raw[27] = static_cast<std::uint32_t>(value);
   }
-  status = scale_to_raw<Real>(msg.pred_eff_conventional_pct,
-      static_cast<Real>(0.2), static_cast<Real>(0.0), 0, 500, raw[28]);
-  if (status != Status::ok) {
-    return status;
+  {
+    std::int32_t value = 0;
+    const Status status = scale_to_raw32<Real>(msg.pred_eff_conventional_pct,
+        static_cast<Real>(0.2), static_cast<Real>(0.0), 0, 500, value);
+    if (status != Status::ok) {
+      return status;
+    }
+    raw[28] = static_cast<std::uint32_t>(value);
   }
-  status = integer_to_raw(static_cast<std::int64_t>(msg.alive_counter), 0, 15, raw[29]);
-  if (status != Status::ok) {
-    return status;
+  if (static_cast<std::uint32_t>(msg.alive_counter) > 15U) {
+    return Status::out_of_range;
   }
+  raw[29] = static_cast<std::uint32_t>(msg.alive_counter);
+  PayloadWords words{};
+  put_bits_le32<12, 4>(words, raw[0]);
+  put_bits_le32<16, 1>(words, raw[1]);
+  put_bits_le32<17, 1>(words, raw[2]);
+  put_bits_le32<18, 1>(words, raw[3]);
+  put_bits_le32<19, 1>(words, raw[4]);
+  put_bits_le32<20, 1>(words, raw[5]);
+  put_bits_le32<21, 1>(words, raw[6]);
+  put_bits_le32<22, 1>(words, raw[7]);
+  put_bits_le32<23, 1>(words, raw[8]);
+  put_bits_le32<24, 1>(words, raw[9]);
+  put_bits_le32<25, 1>(words, raw[10]);
+  put_bits_le32<26, 1>(words, raw[11]);
+  put_bits_le32<27, 1>(words, raw[12]);
+  put_bits_le32<28, 1>(words, raw[13]);
+  put_bits_le32<29, 1>(words, raw[14]);
+  put_bits_le32<30, 1>(words, raw[15]);
+  put_bits_le32<31, 1>(words, raw[16]);
+  put_bits_le32<32, 1>(words, raw[17]);
+  put_bits_le32<33, 1>(words, raw[18]);
+  put_bits_le32<34, 1>(words, raw[19]);
+  put_bits_le32<35, 1>(words, raw[20]);
+  put_bits_le32<36, 1>(words, raw[21]);
+  put_bits_le32<37, 1>(words, raw[22]);
+  put_bits_le32<38, 1>(words, raw[23]);
+  put_bits_le32<39, 1>(words, raw[24]);
+  put_bits_le32<40, 1>(words, raw[25]);
+  put_bits_le32<41, 4>(words, raw[26]);
+  put_bits_le32<45, 9>(words, raw[27]);
+  put_bits_le32<54, 9>(words, raw[28]);
+  put_bits_le32<8, 4>(words, raw[29]);
   Frame out{};
   out.id = ids::kEcuStatus;
   out.dlc = 8;
-  put_bits_le(out.data, 12, 4, static_cast<std::uint64_t>(raw[0]));
-  put_bits_le(out.data, 16, 1, static_cast<std::uint64_t>(raw[1]));
-  put_bits_le(out.data, 17, 1, static_cast<std::uint64_t>(raw[2]));
-  put_bits_le(out.data, 18, 1, static_cast<std::uint64_t>(raw[3]));
-  put_bits_le(out.data, 19, 1, static_cast<std::uint64_t>(raw[4]));
-  put_bits_le(out.data, 20, 1, static_cast<std::uint64_t>(raw[5]));
-  put_bits_le(out.data, 21, 1, static_cast<std::uint64_t>(raw[6]));
-  put_bits_le(out.data, 22, 1, static_cast<std::uint64_t>(raw[7]));
-  put_bits_le(out.data, 23, 1, static_cast<std::uint64_t>(raw[8]));
-  put_bits_le(out.data, 24, 1, static_cast<std::uint64_t>(raw[9]));
-  put_bits_le(out.data, 25, 1, static_cast<std::uint64_t>(raw[10]));
-  put_bits_le(out.data, 26, 1, static_cast<std::uint64_t>(raw[11]));
-  put_bits_le(out.data, 27, 1, static_cast<std::uint64_t>(raw[12]));
-  put_bits_le(out.data, 28, 1, static_cast<std::uint64_t>(raw[13]));
-  put_bits_le(out.data, 29, 1, static_cast<std::uint64_t>(raw[14]));
-  put_bits_le(out.data, 30, 1, static_cast<std::uint64_t>(raw[15]));
-  put_bits_le(out.data, 31, 1, static_cast<std::uint64_t>(raw[16]));
-  put_bits_le(out.data, 32, 1, static_cast<std::uint64_t>(raw[17]));
-  put_bits_le(out.data, 33, 1, static_cast<std::uint64_t>(raw[18]));
-  put_bits_le(out.data, 34, 1, static_cast<std::uint64_t>(raw[19]));
-  put_bits_le(out.data, 35, 1, static_cast<std::uint64_t>(raw[20]));
-  put_bits_le(out.data, 36, 1, static_cast<std::uint64_t>(raw[21]));
-  put_bits_le(out.data, 37, 1, static_cast<std::uint64_t>(raw[22]));
-  put_bits_le(out.data, 38, 1, static_cast<std::uint64_t>(raw[23]));
-  put_bits_le(out.data, 39, 1, static_cast<std::uint64_t>(raw[24]));
-  put_bits_le(out.data, 40, 1, static_cast<std::uint64_t>(raw[25]));
-  put_bits_le(out.data, 41, 4, static_cast<std::uint64_t>(raw[26]));
-  put_bits_le(out.data, 45, 9, static_cast<std::uint64_t>(raw[27]));
-  put_bits_le(out.data, 54, 9, static_cast<std::uint64_t>(raw[28]));
-  put_bits_le(out.data, 8, 4, static_cast<std::uint64_t>(raw[29]));
+  store_payload(words, out.data);
   // The counter was range-checked above, so protect() cannot fail here.
   static_cast<void>(e2e::protect(out, data_ids::kEcuStatus, static_cast<std::uint8_t>(raw[29])));
   frame = out;
@@ -1899,7 +1864,8 @@ inline Status encode(const EcuStatus<Real>& msg, Frame& frame) noexcept {
 /// Decodes one ECU_STATUS from `frame`. Returns wrong_id, wrong_dlc (not 8), crc_mismatch, or
 /// out_of_range (a raw value outside the DBC range or an undefined enum value); `msg` is
 /// untouched unless ok. The counter sequence is the caller's: see e2e::check().
-/// Cost: 9 CRC table look-ups, 30 bit reads and scalings; no heap.
+/// Cost: 9 CRC table look-ups, 30 32-bit field reads (a shift, a mask), 30 checks or
+/// scalings; no 64-bit arithmetic, no heap.
 template <typename Real>
 inline Status decode(const Frame& frame, EcuStatus<Real>& msg) noexcept {
   if (frame.id != ids::kEcuStatus) {
@@ -1911,217 +1877,141 @@ inline Status decode(const Frame& frame, EcuStatus<Real>& msg) noexcept {
   if (frame.data[kE2eCrcByte] != e2e::crc_of(frame, data_ids::kEcuStatus)) {
     return Status::crc_mismatch;
   }
+  const PayloadWords words = load_payload(frame.data);
   EcuStatus<Real> out{};
   {
-    const std::int64_t raw = static_cast<std::int64_t>(get_bits_le(frame.data, 12, 4));
+    const std::uint32_t raw = get_bits_le32<12, 4>(words);
     if (!is_ecu_state_value(raw)) {
       return Status::out_of_range;
     }
     out.ecu_state = static_cast<EcuState>(raw);
   }
   {
-    const std::int64_t raw = static_cast<std::int64_t>(get_bits_le(frame.data, 16, 1));
-    if (raw < 0 || raw > 1) {
-      return Status::out_of_range;
-    }
-    out.flt_sync_timeout = raw != 0;
+    const std::uint32_t raw = get_bits_le32<16, 1>(words);
+    out.flt_sync_timeout = raw != 0U;
   }
   {
-    const std::int64_t raw = static_cast<std::int64_t>(get_bits_le(frame.data, 17, 1));
-    if (raw < 0 || raw > 1) {
-      return Status::out_of_range;
-    }
-    out.flt_sync_crc = raw != 0;
+    const std::uint32_t raw = get_bits_le32<17, 1>(words);
+    out.flt_sync_crc = raw != 0U;
   }
   {
-    const std::int64_t raw = static_cast<std::int64_t>(get_bits_le(frame.data, 18, 1));
-    if (raw < 0 || raw > 1) {
-      return Status::out_of_range;
-    }
-    out.flt_sync_counter = raw != 0;
+    const std::uint32_t raw = get_bits_le32<18, 1>(words);
+    out.flt_sync_counter = raw != 0U;
   }
   {
-    const std::int64_t raw = static_cast<std::int64_t>(get_bits_le(frame.data, 19, 1));
-    if (raw < 0 || raw > 1) {
-      return Status::out_of_range;
-    }
-    out.flt_sync_dlc = raw != 0;
+    const std::uint32_t raw = get_bits_le32<19, 1>(words);
+    out.flt_sync_dlc = raw != 0U;
   }
   {
-    const std::int64_t raw = static_cast<std::int64_t>(get_bits_le(frame.data, 20, 1));
-    if (raw < 0 || raw > 1) {
-      return Status::out_of_range;
-    }
-    out.flt_sync_range = raw != 0;
+    const std::uint32_t raw = get_bits_le32<20, 1>(words);
+    out.flt_sync_range = raw != 0U;
   }
   {
-    const std::int64_t raw = static_cast<std::int64_t>(get_bits_le(frame.data, 21, 1));
-    if (raw < 0 || raw > 1) {
-      return Status::out_of_range;
-    }
-    out.flt_wheel_timeout = raw != 0;
+    const std::uint32_t raw = get_bits_le32<21, 1>(words);
+    out.flt_wheel_timeout = raw != 0U;
   }
   {
-    const std::int64_t raw = static_cast<std::int64_t>(get_bits_le(frame.data, 22, 1));
-    if (raw < 0 || raw > 1) {
-      return Status::out_of_range;
-    }
-    out.flt_wheel_crc = raw != 0;
+    const std::uint32_t raw = get_bits_le32<22, 1>(words);
+    out.flt_wheel_crc = raw != 0U;
   }
   {
-    const std::int64_t raw = static_cast<std::int64_t>(get_bits_le(frame.data, 23, 1));
-    if (raw < 0 || raw > 1) {
-      return Status::out_of_range;
-    }
-    out.flt_wheel_counter = raw != 0;
+    const std::uint32_t raw = get_bits_le32<23, 1>(words);
+    out.flt_wheel_counter = raw != 0U;
   }
   {
-    const std::int64_t raw = static_cast<std::int64_t>(get_bits_le(frame.data, 24, 1));
-    if (raw < 0 || raw > 1) {
-      return Status::out_of_range;
-    }
-    out.flt_wheel_dlc = raw != 0;
+    const std::uint32_t raw = get_bits_le32<24, 1>(words);
+    out.flt_wheel_dlc = raw != 0U;
   }
   {
-    const std::int64_t raw = static_cast<std::int64_t>(get_bits_le(frame.data, 25, 1));
-    if (raw < 0 || raw > 1) {
-      return Status::out_of_range;
-    }
-    out.flt_wheel_range = raw != 0;
+    const std::uint32_t raw = get_bits_le32<25, 1>(words);
+    out.flt_wheel_range = raw != 0U;
   }
   {
-    const std::int64_t raw = static_cast<std::int64_t>(get_bits_le(frame.data, 26, 1));
-    if (raw < 0 || raw > 1) {
-      return Status::out_of_range;
-    }
-    out.flt_demand_timeout = raw != 0;
+    const std::uint32_t raw = get_bits_le32<26, 1>(words);
+    out.flt_demand_timeout = raw != 0U;
   }
   {
-    const std::int64_t raw = static_cast<std::int64_t>(get_bits_le(frame.data, 27, 1));
-    if (raw < 0 || raw > 1) {
-      return Status::out_of_range;
-    }
-    out.flt_demand_crc = raw != 0;
+    const std::uint32_t raw = get_bits_le32<27, 1>(words);
+    out.flt_demand_crc = raw != 0U;
   }
   {
-    const std::int64_t raw = static_cast<std::int64_t>(get_bits_le(frame.data, 28, 1));
-    if (raw < 0 || raw > 1) {
-      return Status::out_of_range;
-    }
-    out.flt_demand_counter = raw != 0;
+    const std::uint32_t raw = get_bits_le32<28, 1>(words);
+    out.flt_demand_counter = raw != 0U;
   }
   {
-    const std::int64_t raw = static_cast<std::int64_t>(get_bits_le(frame.data, 29, 1));
-    if (raw < 0 || raw > 1) {
-      return Status::out_of_range;
-    }
-    out.flt_demand_dlc = raw != 0;
+    const std::uint32_t raw = get_bits_le32<29, 1>(words);
+    out.flt_demand_dlc = raw != 0U;
   }
   {
-    const std::int64_t raw = static_cast<std::int64_t>(get_bits_le(frame.data, 30, 1));
-    if (raw < 0 || raw > 1) {
-      return Status::out_of_range;
-    }
-    out.flt_demand_range = raw != 0;
+    const std::uint32_t raw = get_bits_le32<30, 1>(words);
+    out.flt_demand_range = raw != 0U;
   }
   {
-    const std::int64_t raw = static_cast<std::int64_t>(get_bits_le(frame.data, 31, 1));
-    if (raw < 0 || raw > 1) {
-      return Status::out_of_range;
-    }
-    out.flt_engine_timeout = raw != 0;
+    const std::uint32_t raw = get_bits_le32<31, 1>(words);
+    out.flt_engine_timeout = raw != 0U;
   }
   {
-    const std::int64_t raw = static_cast<std::int64_t>(get_bits_le(frame.data, 32, 1));
-    if (raw < 0 || raw > 1) {
-      return Status::out_of_range;
-    }
-    out.flt_engine_crc = raw != 0;
+    const std::uint32_t raw = get_bits_le32<32, 1>(words);
+    out.flt_engine_crc = raw != 0U;
   }
   {
-    const std::int64_t raw = static_cast<std::int64_t>(get_bits_le(frame.data, 33, 1));
-    if (raw < 0 || raw > 1) {
-      return Status::out_of_range;
-    }
-    out.flt_engine_counter = raw != 0;
+    const std::uint32_t raw = get_bits_le32<33, 1>(words);
+    out.flt_engine_counter = raw != 0U;
   }
   {
-    const std::int64_t raw = static_cast<std::int64_t>(get_bits_le(frame.data, 34, 1));
-    if (raw < 0 || raw > 1) {
-      return Status::out_of_range;
-    }
-    out.flt_engine_dlc = raw != 0;
+    const std::uint32_t raw = get_bits_le32<34, 1>(words);
+    out.flt_engine_dlc = raw != 0U;
   }
   {
-    const std::int64_t raw = static_cast<std::int64_t>(get_bits_le(frame.data, 35, 1));
-    if (raw < 0 || raw > 1) {
-      return Status::out_of_range;
-    }
-    out.flt_engine_range = raw != 0;
+    const std::uint32_t raw = get_bits_le32<35, 1>(words);
+    out.flt_engine_range = raw != 0U;
   }
   {
-    const std::int64_t raw = static_cast<std::int64_t>(get_bits_le(frame.data, 36, 1));
-    if (raw < 0 || raw > 1) {
-      return Status::out_of_range;
-    }
-    out.flt_cvt_timeout = raw != 0;
+    const std::uint32_t raw = get_bits_le32<36, 1>(words);
+    out.flt_cvt_timeout = raw != 0U;
   }
   {
-    const std::int64_t raw = static_cast<std::int64_t>(get_bits_le(frame.data, 37, 1));
-    if (raw < 0 || raw > 1) {
-      return Status::out_of_range;
-    }
-    out.flt_cvt_crc = raw != 0;
+    const std::uint32_t raw = get_bits_le32<37, 1>(words);
+    out.flt_cvt_crc = raw != 0U;
   }
   {
-    const std::int64_t raw = static_cast<std::int64_t>(get_bits_le(frame.data, 38, 1));
-    if (raw < 0 || raw > 1) {
-      return Status::out_of_range;
-    }
-    out.flt_cvt_counter = raw != 0;
+    const std::uint32_t raw = get_bits_le32<38, 1>(words);
+    out.flt_cvt_counter = raw != 0U;
   }
   {
-    const std::int64_t raw = static_cast<std::int64_t>(get_bits_le(frame.data, 39, 1));
-    if (raw < 0 || raw > 1) {
-      return Status::out_of_range;
-    }
-    out.flt_cvt_dlc = raw != 0;
+    const std::uint32_t raw = get_bits_le32<39, 1>(words);
+    out.flt_cvt_dlc = raw != 0U;
   }
   {
-    const std::int64_t raw = static_cast<std::int64_t>(get_bits_le(frame.data, 40, 1));
-    if (raw < 0 || raw > 1) {
-      return Status::out_of_range;
-    }
-    out.flt_cvt_range = raw != 0;
+    const std::uint32_t raw = get_bits_le32<40, 1>(words);
+    out.flt_cvt_range = raw != 0U;
   }
   {
-    const std::int64_t raw = static_cast<std::int64_t>(get_bits_le(frame.data, 41, 4));
+    const std::uint32_t raw = get_bits_le32<41, 4>(words);
     if (!is_inactive_reason_value(raw)) {
       return Status::out_of_range;
     }
     out.inactive_reason = static_cast<InactiveReason>(raw);
   }
   {
-    const std::int64_t raw = static_cast<std::int64_t>(get_bits_le(frame.data, 45, 9));
-    if (raw < 0 || raw > 500) {
+    const std::uint32_t raw = get_bits_le32<45, 9>(words);
+    if (raw > 500U) {
       return Status::out_of_range;
     }
     out.pred_eff_overall_pct = raw_to_scaled<Real>(
         raw, static_cast<Real>(0.2), static_cast<Real>(0.0));
   }
   {
-    const std::int64_t raw = static_cast<std::int64_t>(get_bits_le(frame.data, 54, 9));
-    if (raw < 0 || raw > 500) {
+    const std::uint32_t raw = get_bits_le32<54, 9>(words);
+    if (raw > 500U) {
       return Status::out_of_range;
     }
     out.pred_eff_conventional_pct = raw_to_scaled<Real>(
         raw, static_cast<Real>(0.2), static_cast<Real>(0.0));
   }
   {
-    const std::int64_t raw = static_cast<std::int64_t>(get_bits_le(frame.data, 8, 4));
-    if (raw < 0 || raw > 15) {
-      return Status::out_of_range;
-    }
+    const std::uint32_t raw = get_bits_le32<8, 4>(words);
+    // [0, 15] is every value of the 4-bit field: nothing to check.
     out.alive_counter = static_cast<std::uint8_t>(raw);
   }
   msg = out;
