@@ -71,6 +71,8 @@ def test_fuel_economy_agrees_with_hhv_run_within_1_percent(hhv_run, run_summary)
         assert s["distance_m"] == pytest.approx(result["distance_m"], rel=0.01)
     assert s["frames"]["malformed_lines"] == 0 and s["frames"]["crc_errors"] == 0
     assert s["controller_states"], "ECU_STATUS states missing from the hhv run trace"
+    # The default mode sends no PLANT_ACCUM/ECU_ENERGY: no accumulator section.
+    assert s["accumulator"] is None and "PLANT_ACCUM" not in s["messages"]
 
 
 @pytest.mark.parametrize("suffix", [".asc", ".blf"])

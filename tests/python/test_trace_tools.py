@@ -98,7 +98,7 @@ def test_plot_writes_every_figure(ramp_log, tmp_path):
     r = run(*args)
     assert r.returncode == 0, r.stderr
     names = {"speed.png", "alpha.png", "efficiency.png", "constraints.png", "bsfc.png"}
-    assert {p.name for p in out.iterdir()} == names
+    assert {p.name for p in out.iterdir()} == names  # accumulator.png: not in the default mode
     for p in out.iterdir():
         head = p.read_bytes()[:8]
         assert head == b"\x89PNG\r\n\x1a\n", p
@@ -114,7 +114,7 @@ def test_plot_skips_figures_whose_signals_are_not_on_the_bus(tmp_path):
     r = run("plot", log, "-o", tmp_path / "figs")
     assert r.returncode == 0, r.stderr
     assert {p.name for p in (tmp_path / "figs").iterdir()} == {"speed.png"}
-    assert r.stderr.count("skipped") == 4
+    assert r.stderr.count("skipped") == 5  # alpha, efficiency, constraints, bsfc, accumulator
 
 
 def test_plot_output_that_is_a_file_exits_2(ramp_log, tmp_path):

@@ -1,5 +1,5 @@
 # `hhv-trace plot LOG -o DIR`: the thesis' figures from the bus — speed against the cycle, alpha_hat_m
-# (Figs. 4-2/4-6), vehicle efficiency (4-1/4-5), engine limits (4-3/4-7), operating points on BSFC (3-6).
+# (Figs. 4-2/4-6), efficiency (4-1/4-5), engine limits (4-3/4-7), BSFC points (3-6), the accumulator.
 """PNG figures of a decoded trace (matplotlib, Agg backend).
 
 Each figure is made only if its signals are on the bus; plot_all() returns the files written and
@@ -109,8 +109,14 @@ def plot_alpha(trace, out_dir, written, skipped):
         ax.plot(meas[0], meas[1], color="0.6", lw=2.0, label=r"measured $\hat\alpha_m$ (PLANT_CVT)")
     if cmd is not None:
         ax.plot(cmd[0], cmd[1], color="C1", lw=1.0, label=r"commanded $\hat\alpha_m$ (ECU_COMMAND)")
-    ax.set_ylim(-0.05, 1.3)
-    ax.set_yticks([0, 0.2, 0.4, 0.6, 0.8, 1.0])
+    lows = [float(np.nanmin(x[1])) for x in (cmd, meas) if x is not None and x[1].size]
+    if lows and min(lows) < -0.005:  # the accumulator mode's signed command: -1 .. 1
+        ax.set_ylim(-1.15, 1.3)
+        ax.set_yticks([-1.0, -0.5, 0, 0.5, 1.0])
+        ax.axhline(0.0, color="k", lw=0.6)
+    else:
+        ax.set_ylim(-0.05, 1.3)
+        ax.set_yticks([0, 0.2, 0.4, 0.6, 0.8, 1.0])
     ax.set_xlabel("time [s]")
     ax.set_ylabel(r"motor displacement $\hat\alpha_m$ [–]")
     ax.set_title(_title(trace, r"CVT control input $\hat\alpha_m$ (cf. thesis Figs. 4-2, 4-6)"))
@@ -199,6 +205,72 @@ def plot_bsfc(trace, out_dir, written, skipped):
     _save(fig, out_dir, "bsfc.png", written)
 
 
+def _spans(t: np.ndarray, on: np.ndarray, hold: np.ndarray):
+    """(start, end) time intervals in which `on` holds, each sample lasting its hold."""
+    spans, start = [], None
+    for ti, oi, hi in zip(t, on, hold):
+        if oi and start is None:
+            start = ti
+        if not oi and start is not None:
+            spans.append((start, ti))
+            start = None
+    if start is not None:
+        spans.append((start, float(t[-1] + hold[-1])))
+    return spans
+
+
+def plot_accumulator(trace, out_dir, written, skipped):
+    """The accumulator mode: SOC and pressure (PLANT_ACCUM), EnergyMode (ECU_ENERGY), the signed
+    command with the engine-stop command shaded (ECU_COMMAND)."""
+    soc = _series(trace, "PLANT_ACCUM", "AccumSoc")
+    pressure = _series(trace, "PLANT_ACCUM", "AccumPressure")
+    mode = _series(trace, "ECU_ENERGY", "EnergyMode")
+    if soc is None and mode is None:
+        skipped.append("accumulator.png: no PLANT_ACCUM or ECU_ENERGY on the bus "
+                       "(sent only in the accumulator mode, hhv run --accumulator)")
+        return
+    cmd = _series(trace, "ECU_COMMAND", "CmdMotorDisplacement")
+    fig, (a1, a2, a3) = plt.subplots(3, 1, sharex=True, figsize=(8.0, 6.6),
+                                     gridspec_kw={"height_ratios": [2, 1.3, 1.5]})
+    if soc is not None:
+        a1.plot(soc[0], soc[1], color="C0", lw=1.3, label="state of charge (AccumSoc)")
+        a1.set_ylim(-0.02, 1.02)
+        r = a1.twinx()
+        r.spines["right"].set_visible(True)
+        r.plot(pressure[0], pressure[1], color="C3", lw=1.0, label="pressure (AccumPressure)")
+        r.set_ylabel("pressure [bar]", color="C3")
+        lo, hi = float(np.nanmin(pressure[1])), float(np.nanmax(pressure[1]))
+        pad = max(5.0, 0.1 * (hi - lo))
+        r.set_ylim(lo - pad, hi + pad)
+        lines = a1.get_lines() + r.get_lines()
+        a1.legend(lines, [ln.get_label() for ln in lines], loc="upper center", ncol=2)
+    else:
+        a1.text(0.5, 0.5, "no PLANT_ACCUM on the bus", transform=a1.transAxes, ha="center")
+    a1.set_ylabel("SOC [–]", color="C0")
+    a1.set_title(_title(trace, "Accumulator: state of charge, pressure, energy management"))
+    choices = trace.db.get_message_by_name("ECU_ENERGY").get_signal_by_name("EnergyMode").choices or {}
+    if mode is not None:
+        a2.step(mode[0], mode[1], where="post", color="C2", lw=1.0)
+    a2.set_yticks(sorted(choices))
+    a2.set_yticklabels([str(choices[k]) for k in sorted(choices)], fontsize=7)
+    a2.set_ylim(min(choices, default=0) - 0.5, max(choices, default=6) + 0.5)
+    a2.set_ylabel("EnergyMode")
+    stop = trace.get("ECU_COMMAND")
+    if stop is not None and "CmdEngineStop" in stop.values:
+        for i, (t0, t1) in enumerate(_spans(stop.t, stop.column("CmdEngineStop") > 0.5, stop.hold_s)):
+            a3.axvspan(t0, t1, color="0.85", lw=0, label="engine stop commanded" if i == 0 else None)
+    if cmd is not None:
+        a3.plot(cmd[0], cmd[1], color="C1", lw=1.0, label=r"commanded $\hat\alpha_m$ (ECU_COMMAND)")
+    a3.axhline(0.0, color="k", lw=0.6)
+    a3.set_ylim(-1.15, 1.35)
+    a3.set_yticks([-1.0, -0.5, 0, 0.5, 1.0])
+    a3.set_ylabel(r"$\hat\alpha_m$ [–]")
+    a3.set_xlabel("time [s]")
+    if a3.get_legend_handles_labels()[0]:
+        a3.legend(loc="upper center", ncol=2)
+    _save(fig, out_dir, "accumulator.png", written)
+
+
 def plot_all(trace: Trace, out_dir: Path, cycle_path: Optional[Path] = None):
     """Writes every figure whose data is on the bus into `out_dir`. Returns (written, skipped)."""
     out_dir = Path(out_dir)
@@ -216,4 +288,5 @@ def plot_all(trace: Trace, out_dir: Path, cycle_path: Optional[Path] = None):
     plot_efficiency(trace, out_dir, written, skipped)
     plot_constraints(trace, out_dir, written, skipped)
     plot_bsfc(trace, out_dir, written, skipped)
+    plot_accumulator(trace, out_dir, written, skipped)
     return written, skipped

@@ -1,11 +1,19 @@
-# The run's story from the bus alone: distance, fuel, fuel economy, CVT use, controller states,
-# per-message timing and E2E faults, bus load. As a dict (for --json) and as text.
+# The run's story from the bus alone: distance, fuel, fuel economy, CVT use, controller states, the
+# accumulator mode's SOC/pressure/energy modes/engine stops, per-message timing and E2E, bus load.
 """Summary of a decoded trace.
 
 Integration is sample-and-hold per frame (trace.py): distance = sum of PLANT_WHEEL.VehicleSpeed
 x hold, fuel = sum of PLANT_ENGINE.FuelRate x hold; with PLANT_SYNC on the bus every hold is the
 10 ms step, so this is the plant's own sum over steps. Fuel economy is distance over fuel volume
 with the thesis' fuel density (Table 3-4, 718.95 kg/m^3), in miles per US gallon.
+
+The accumulator mode (docs/accumulator.md) adds PLANT_ACCUM and ECU_ENERGY; when either is on the
+bus the summary has an `accumulator` section: SOC and pressure at the first and last PLANT_ACCUM
+and their range, the time shares of ECU_ENERGY's EnergyMode and fault flags, the share of
+CmdEngineStop = 1 and of a negative command, the time the engine stood (PLANT_ENGINE 0 rpm) and
+its stops and starts, the equivalence factor's range. Without them it is None. The plant charges
+each engine restart's fuel as a lump PLANT_ENGINE.FuelRate does not carry, so in this mode the
+bus' fuel is `hhv run`'s fuel_g minus its restart_fuel_g.
 """
 from __future__ import annotations
 
@@ -27,6 +35,11 @@ COMMAND = ("ECU_COMMAND", "CmdMotorDisplacement")
 COMMAND_VALID = ("ECU_COMMAND", "CmdValid")
 STATE = ("ECU_STATUS", "EcuState")
 INACTIVE = ("ECU_STATUS", "InactiveReason")
+ACCUM = "PLANT_ACCUM"              # the accumulator mode only, like ENERGY
+ENERGY = "ECU_ENERGY"
+ENERGY_MODE = (ENERGY, "EnergyMode")
+ENGINE_STOP = ("ECU_COMMAND", "CmdEngineStop")
+ENGINE_SPEED = ("PLANT_ENGINE", "EngineSpeed")
 
 
 def fuel_economy_mpg(distance_m: float, fuel_g: float) -> Optional[float]:
@@ -65,6 +78,62 @@ def _positive_share(trace: Trace, msg: str, sig: str) -> Optional[float]:
     if mt is None or sig not in mt.values or mt.hold_s.sum() <= 0:
         return None
     return float(mt.hold_s[mt.column(sig) > 0].sum() / mt.hold_s.sum())
+
+
+def _time_share(mt, mask) -> Optional[float]:
+    """Share of a message's sample-and-hold time in which `mask` (one bool per sample) holds."""
+    total = float(mt.hold_s.sum())
+    return float(mt.hold_s[mask].sum() / total) if total > 0 else None
+
+
+def _range(values: np.ndarray) -> dict:
+    """First, last, min and max of a signal's samples."""
+    return {"start": float(values[0]), "end": float(values[-1]),
+            "min": float(values.min()), "max": float(values.max())}
+
+
+def _accumulator(trace: Trace) -> Optional[dict]:
+    """The accumulator mode's figures (see the module doc); None when neither PLANT_ACCUM nor
+    ECU_ENERGY is on the bus (the default mode)."""
+    accum, energy = trace.get(ACCUM), trace.get(ENERGY)
+    if accum is None and energy is None:
+        return None
+    out = {"soc": None, "pressure_bar": None, "braking_share": None, "energy_modes": {},
+           "fault_flags": {}, "fault_share": None, "equivalence_factor": None,
+           "engine_stop_command_share": None, "engine_stopped_s": None, "engine_stops": None,
+           "engine_starts": None, "alpha_hat_m_negative_share": None}
+    if accum is not None:
+        soc = accum.column("AccumSoc")
+        out["soc"] = dict(_range(soc), change=float(soc[-1] - soc[0]))
+        out["pressure_bar"] = _range(accum.column("AccumPressure"))
+        out["braking_share"] = _time_share(accum, accum.column("BrakeTorqueDemand") > 0)
+    if energy is not None:
+        out["energy_modes"] = _shares(trace, *ENERGY_MODE)
+        flags = [s for s in energy.signal_names if s.startswith("FltAccum")]
+        any_flag = np.zeros(energy.samples, dtype=bool)
+        for f in flags:
+            on = energy.column(f) > 0.5
+            out["fault_flags"][f] = _time_share(energy, on)
+            any_flag |= on
+        out["fault_share"] = _time_share(energy, any_flag)
+        s = energy.column("EquivalenceFactor")
+        out["equivalence_factor"] = {"mean": float(s.mean()), "min": float(s.min()),
+                                     "max": float(s.max())}
+    command = trace.get(ENGINE_STOP[0])
+    if command is not None and ENGINE_STOP[1] in command.values:
+        out["engine_stop_command_share"] = _time_share(command, command.column(ENGINE_STOP[1]) > 0.5)
+        valid = command.column(COMMAND_VALID[1]) > 0.5
+        out["alpha_hat_m_negative_share"] = _time_share(command, valid & (command.column(COMMAND[1]) < 0))
+    engine = trace.get(ENGINE_SPEED[0])
+    if engine is not None and ENGINE_SPEED[1] in engine.values:
+        stopped = engine.column(ENGINE_SPEED[1]) == 0
+        out["engine_stopped_s"] = float(engine.hold_s[stopped].sum())
+        # Stops and starts as the bus shows them: the engine speed reaching 0 and leaving it. The
+        # plant charges each restart's fuel as a lump that FuelRate does not carry (restart_fuel_g
+        # in `hhv run --json`): fuel_g above is without it.
+        out["engine_stops"] = int((~stopped[:-1] & stopped[1:]).sum())
+        out["engine_starts"] = int((stopped[:-1] & ~stopped[1:]).sum())
+    return out
 
 
 def _alpha_stats(trace: Trace) -> Optional[dict]:
@@ -186,6 +255,7 @@ def summarize(trace: Trace) -> dict:
         "alpha_hat_m": alpha,
         "controller_states": _shares(trace, *STATE),
         "inactive_reasons": _shares(trace, *INACTIVE),
+        "accumulator": _accumulator(trace),
         "frames": {
             "data": trace.data_frames,
             "known": known,
@@ -212,6 +282,35 @@ def summarize(trace: Trace) -> dict:
 
 def _f(v, fmt: str, unit: str = "") -> str:
     return "n/a" if v is None else f"{v:{fmt}}{unit}"
+
+
+def _accumulator_lines(a: Optional[dict]) -> list:
+    """The accumulator section as text lines (none in the default mode)."""
+    if not a:
+        return []
+    lines = []
+    soc, p = a["soc"], a["pressure_bar"]
+    if soc:
+        lines.append(f"accumulator SOC {soc['start']:.4f} -> {soc['end']:.4f} (change {soc['change']:+.4f}; "
+                     f"min {soc['min']:.4f}, max {soc['max']:.4f}); pressure {p['start']:.1f} -> "
+                     f"{p['end']:.1f} bar (min {p['min']:.1f}, max {p['max']:.1f})")
+    if a["energy_modes"]:
+        lines.append("energy      " + "  ".join(f"{k} {100 * v:.1f} %" for k, v in a["energy_modes"].items()))
+    if a["engine_stopped_s"] is not None:
+        lines.append(f"engine      stopped {a['engine_stopped_s']:.2f} s (PLANT_ENGINE 0 rpm): {a['engine_stops']} stops, "
+                     f"{a['engine_starts']} starts (their restart fuel is not on the bus, nor in fuel above)")
+    command = []
+    if a["engine_stop_command_share"] is not None:
+        command.append(f"engine stop {100 * a['engine_stop_command_share']:.1f} % of the time (CmdEngineStop)")
+    if a["alpha_hat_m_negative_share"] is not None:
+        command.append(f"alpha_hat_m < 0 (charging) {100 * a['alpha_hat_m_negative_share']:.1f} %")
+    if command:
+        lines.append("commanded   " + "; ".join(command))
+    if a["fault_share"] is not None:
+        flags = "  ".join(f"{k} {100 * v:.1f} %" for k, v in a["fault_flags"].items() if v)
+        lines.append(f"accum flags {100 * a['fault_share']:.1f} % of the time"
+                     + (f": {flags}" if flags else " (ECU_ENERGY FltAccum*)"))
+    return lines
 
 
 def render_text(s: dict) -> str:
@@ -241,6 +340,7 @@ def render_text(s: dict) -> str:
         lines.append("states      " + "  ".join(f"{k} {100 * v:.1f} %" for k, v in s["controller_states"].items()))
     if s["inactive_reasons"]:
         lines.append("inactive    " + "  ".join(f"{k} {100 * v:.1f} %" for k, v in s["inactive_reasons"].items()))
+    lines.extend(_accumulator_lines(s.get("accumulator")))
     if s["missing_signals"]:
         lines.append("not on bus  " + ", ".join(s["missing_signals"]))
     fr = s["frames"]

@@ -3,7 +3,8 @@
 """Synthesis of hhv-hil CAN traces for tests and examples.
 
 `steps(db, n, profile)` yields can.Message objects in the lockstep order of the contract
-(PLANT_SYNC, plant sensor frames, ECU_COMMAND, ECU_STATUS), each message's alive counter
+(PLANT_SYNC, plant sensor frames, ECU_COMMAND, ECU_STATUS; `order=ORDER_ACCUMULATOR` for the
+accumulator mode's PLANT_ACCUM and ECU_ENERGY too), each message's alive counter
 counting 0..15, CRC per E2E. `profile(step)` returns {message: {signal: value}}; signals it
 leaves out are 0 (SyncStep and SyncSimTime are filled in). `write(path, messages)` writes any
 format python-can writes, by extension.
@@ -20,6 +21,9 @@ from hhv_trace import e2e
 STEP_S = 0.01
 ORDER = ("PLANT_SYNC", "PLANT_WHEEL", "PLANT_DEMAND", "PLANT_ENGINE", "PLANT_CVT",
          "ECU_COMMAND", "ECU_STATUS")
+# The accumulator mode's nine messages (docs/accumulator.md): PLANT_ACCUM and ECU_ENERGY added.
+ORDER_ACCUMULATOR = ("PLANT_SYNC", "PLANT_WHEEL", "PLANT_DEMAND", "PLANT_ENGINE", "PLANT_CVT",
+                     "PLANT_ACCUM", "ECU_COMMAND", "ECU_ENERGY", "ECU_STATUS")
 FRAME_SPACING_S = 0.0003  # frames of one step follow each other at about one frame time
 
 
