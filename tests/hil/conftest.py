@@ -1,7 +1,8 @@
-# Shared pieces of the HIL tests on real vcan: paths, the short cycle, a python-can recorder and
-# a python-can "plant" peer that drives `hhv ecu` frame by frame (E2E via tools/hhv_trace/e2e.py).
+# Shared pieces of the HIL tests on real vcan: paths, the short cycle and its loopback references,
+# the plant⇄ecu pair with its frame checks, a python-can recorder and a python-can "plant" peer.
 """Fixtures and helpers for tests/hil. Every test needs a real SocketCAN vcan0 (and vcan1):
 run them through `tools/vcan-vm -- .venv/bin/python -m pytest -q tests/hil` (CTest does)."""
+import collections
 import json
 import os
 import signal
@@ -29,6 +30,14 @@ CYCLE_STEPS = (len(SPEEDS_MPH) - 1) * 100
 # The DBC's message names by ID and the states of EcuState.
 INIT, STANDBY, ACTIVE, DEGRADED = 0, 1, 2, 3
 SENSOR_MESSAGES = ("PLANT_WHEEL", "PLANT_DEMAND", "PLANT_ENGINE", "PLANT_CVT")
+# What each node sends per step, in its order: the default mode, and the accumulator mode's extra
+# PLANT_ACCUM (before PLANT_SYNC) and ECU_ENERGY (between ECU_COMMAND and ECU_STATUS).
+PLANT_STEP = SENSOR_MESSAGES + ("PLANT_SYNC",)
+ECU_STEP = ("ECU_COMMAND", "ECU_STATUS")
+PLANT_STEP_ACCUMULATOR = SENSOR_MESSAGES + ("PLANT_ACCUM", "PLANT_SYNC")
+ECU_STEP_ACCUMULATOR = ("ECU_COMMAND", "ECU_ENERGY", "ECU_STATUS")
+DEFAULT_MESSAGES = PLANT_STEP + ECU_STEP
+ACCUMULATOR_MESSAGES = PLANT_STEP_ACCUMULATOR + ECU_STEP_ACCUMULATOR
 SO_RCVBUFFORCE = getattr(socket, "SO_RCVBUFFORCE", 33)
 RECORDER_RCVBUF_BYTES = 64 << 20
 
@@ -61,15 +70,28 @@ def cycle_file(tmp_path_factory):
     return path
 
 
-@pytest.fixture(scope="session")
-def loopback(cycle_file, tmp_path_factory):
-    """The loopback lockstep run of the same cycle: JSON and CSV rows (the reference)."""
-    out = tmp_path_factory.mktemp("loopback")
+def loopback_run(cycle_file, out, extra=()):
+    """`hhv run` of the cycle on the loopback bus, lockstep: (JSON, CSV rows). The reference."""
     r = subprocess.run([str(HHV), "run", "--cycle", str(cycle_file), "--json", "--no-baseline",
-                        "--no-progress", "--csv", str(out / "run.csv")],
+                        "--no-progress", "--csv", str(out / "run.csv"), *map(str, extra)],
                        capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
     return json.loads(r.stdout), read_csv(out / "run.csv")
+
+
+@pytest.fixture(scope="session")
+def loopback(cycle_file, tmp_path_factory):
+    """The loopback lockstep run of the same cycle: JSON and CSV rows (the reference)."""
+    return loopback_run(cycle_file, tmp_path_factory.mktemp("loopback"))
+
+
+@pytest.fixture(scope="session")
+def loopback_accumulator(cycle_file, tmp_path_factory):
+    """The same in the accumulator mode (`hhv run --accumulator`): (JSON, CSV rows, the path of
+    its candump trace)."""
+    out = tmp_path_factory.mktemp("loopback_accumulator")
+    return loopback_run(cycle_file, out, ("--accumulator", "--trace", out / "run.log")) + \
+        (out / "run.log",)
 
 
 def read_csv(path):
@@ -149,17 +171,99 @@ def finish(proc, out, name, timeout=240):
         (out / f"{name}.err").read_text()
 
 
-class PlantPeer:
-    """python-can in the plant's place: sends the four sensor frames and PLANT_SYNC of a step
-    (each E2E-protected with its own alive counter) and reads back ECU_COMMAND + ECU_STATUS."""
+def run_pair(out, cycle_file, mode, extra_plant=(), extra_ecu=()):
+    """Starts candump -L and a python-can recorder on vcan0, then hhv ecu and hhv plant in `mode`
+    (each with its extra arguments, e.g. --accumulator for both). Returns (plant json, ecu json,
+    recorded messages, candump lines); fails on a non-zero exit."""
+    candump = subprocess.Popen(["candump", "-L", "-r", str(64 << 20), "vcan0"],
+                               stdout=open(out / "candump.log", "w"), stderr=subprocess.DEVNULL)
+    rec = Recorder("vcan0")
+    time.sleep(0.5)
+    ecu = start(["ecu", "--bus", "vcan0", "--mode", mode, "--idle-timeout-s", "60", "--json",
+                 "--trace", out / "ecu.log", *extra_ecu], out, "ecu")
+    time.sleep(0.5)
+    plant = start(["plant", "--bus", "vcan0", "--mode", mode, "--cycle", cycle_file,
+                   "--ecu-timeout-ms", "2000", "--wait-ecu-s", "30", "--json", "--no-baseline",
+                   "--no-progress", "--csv", out / "plant.csv", "--trace", out / "plant.log",
+                   *extra_plant], out, "plant")
+    prc, pj, perr = finish(plant, out, "plant")
+    erc, ej, eerr = finish(ecu, out, "ecu")
+    messages = rec.stop()
+    # candump writes through stdio to a file (over 9p in the VM): let it drain before SIGINT.
+    size, since = -1, time.monotonic()
+    while time.monotonic() - since < 2.0:
+        time.sleep(0.2)
+        now = (out / "candump.log").stat().st_size
+        if now != size:
+            size, since = now, time.monotonic()
+    candump.send_signal(signal.SIGINT)
+    candump.wait(timeout=10)
+    assert prc == 0, perr
+    assert erc == 0, eerr
+    return pj, ej, messages, (out / "candump.log").read_text().splitlines()
 
-    def __init__(self, db, channel, point):
+
+def check_frames(db, messages, plant, ecu, expected=DEFAULT_MESSAGES):
+    """No frame lost (alive counters continuous per message, count = sent), CRCs valid, and
+    exactly the messages `expected` on the bus. Returns the count per message name."""
+    assert len(messages) == plant["frames"]["sent"] + ecu["frames"]["sent"]
+    assert plant["frames"]["dropped"] == 0 and ecu["frames"]["dropped"] == 0
+    last = {}
+    per_id = collections.Counter()
+    for m in messages:
+        assert m.dlc == 8 and not m.is_error_frame
+        name = db.get_message_by_frame_id(m.arbitration_id).name
+        per_id[name] += 1
+        assert m.data[0] == e2e.crc_of(bytes(m.data), data_id(db, name)), f"bad CRC on {name}"
+        counter = m.data[1] & 0x0F
+        if name in last:
+            assert counter == (last[name] + 1) & 0x0F, f"{name}: counter {last[name]} -> {counter}"
+        last[name] = counter
+    assert set(per_id) == set(expected), per_id
+    return per_id
+
+
+def frames_of(messages):
+    return [(m.arbitration_id, bytes(m.data)) for m in messages]
+
+
+def by_id(frames):
+    """[(id, data)] -> {id: [data, ...]} in order: each message's own sequence."""
+    out = collections.defaultdict(list)
+    for ident, data in frames:
+        out[ident].append(data)
+    return dict(out)
+
+
+def check_candump(messages, candump_lines):
+    """candump -L saw exactly the frames python-can recorded, per message in the same order."""
+    parsed = []
+    for line in candump_lines:
+        stamp, channel, frame = line.split()
+        ident, data = frame.split("#")
+        assert channel == "vcan0"
+        parsed.append((int(ident, 16), bytes.fromhex(data)))
+    # Same frames; per message in the same order. Across messages from two processes the order
+    # may differ between two receivers: a 2-CPU guest delivers each sender's frames from its own
+    # CPU's backlog, so candump and python-can can see the interleaving differently.
+    recorded = frames_of(messages)
+    assert len(parsed) == len(recorded)
+    assert by_id(parsed) == by_id(recorded)
+
+
+class PlantPeer:
+    """python-can in the plant's place: sends the four sensor frames (and, with accumulator=True,
+    PLANT_ACCUM) and PLANT_SYNC of a step, each E2E-protected with its own alive counter, and
+    reads back ECU_COMMAND (+ ECU_ENERGY in the accumulator mode) + ECU_STATUS."""
+
+    def __init__(self, db, channel, point, accumulator=False):
         import can
         self.can = can
         self.db = db
         self.bus = can.Bus(interface="socketcan", channel=channel, receive_own_messages=False)
         self.point = point  # {message name: {signal: physical value}}
-        self.counters = {name: 0 for name in SENSOR_MESSAGES + ("PLANT_SYNC",)}
+        self.plant_step = PLANT_STEP_ACCUMULATOR if accumulator else PLANT_STEP
+        self.counters = {name: 0 for name in self.plant_step}
 
     def encode(self, name, values, counter, crc_ok=True, strict=True):
         msg = self.db.get_message_by_name(name)
@@ -183,11 +287,13 @@ class PlantPeer:
         self.bus.send(self.can.Message(arbitration_id=msg_id, is_extended_id=False,
                                        data=bytes(data[:dlc]), dlc=dlc))
 
-    def step(self, k, faults=None, phase="RUNNING", wait_s=5.0):
+    def exchange(self, k, faults=None, phase="RUNNING", wait_s=5.0):
         """One lockstep step k. `faults`: {message: dict(skip=True | send() keyword arguments)}.
-        Returns (command, status) as decoded dicts, or None if no answer echoed k in wait_s."""
+        Returns the ECU's answer {message name: decoded dict (choices as numbers), "order": the
+        names in the order they came, from the ECU_COMMAND echoing k to ECU_STATUS}, or None if
+        no ECU_STATUS followed such an ECU_COMMAND within wait_s."""
         faults = faults or {}
-        for name in SENSOR_MESSAGES + ("PLANT_SYNC",):
+        for name in self.plant_step:
             f = dict(faults.get(name, {}))
             if f.pop("skip", False):
                 continue
@@ -198,20 +304,31 @@ class PlantPeer:
             self.send(name, **f)
         return self.answer(k, wait_s)
 
+    def step(self, k, faults=None, phase="RUNNING", wait_s=5.0):
+        """exchange() as (command, status), or None without an answer."""
+        got = self.exchange(k, faults, phase, wait_s)
+        return None if got is None else (got["ECU_COMMAND"], got["ECU_STATUS"])
+
     def answer(self, k, wait_s):
-        command = status = None
+        got = None
         deadline = time.monotonic() + wait_s
-        while time.monotonic() < deadline and status is None:
+        while time.monotonic() < deadline:
             msg = self.bus.recv(timeout=max(0.0, deadline - time.monotonic()))
             if msg is None:
                 break
-            if msg.arbitration_id == 0x090:
-                d = self.db.decode_message(msg.arbitration_id, msg.data, decode_choices=False)
-                if d["CmdStepEcho"] == (k & 0xFFFF):
-                    command = d
-            elif msg.arbitration_id == 0x190 and command is not None:
-                status = self.db.decode_message(msg.arbitration_id, msg.data, decode_choices=False)
-        return None if status is None else (command, status)
+            if msg.arbitration_id not in (0x090, 0x150, 0x190):
+                continue
+            d = self.db.decode_message(msg.arbitration_id, msg.data, decode_choices=False)
+            name = self.db.get_message_by_frame_id(msg.arbitration_id).name
+            if name == "ECU_COMMAND":
+                got = {"ECU_COMMAND": d, "order": [name]} if d["CmdStepEcho"] == (k & 0xFFFF) \
+                    else None
+            elif got is not None:
+                got[name] = d
+                got["order"].append(name)
+                if name == "ECU_STATUS":
+                    return got
+        return None
 
     def close(self):
         self.bus.shutdown()

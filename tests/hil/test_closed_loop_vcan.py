@@ -5,8 +5,6 @@ same cycle, step by step. Real time: every message keeps its 10 ms DBC period wi
 Both: alive counters continuous per message, recorded = sent, CRCs valid, candump sees the same
 frames, and canplayer replays the recording onto vcan1 where the trace tool decodes it."""
 import collections
-import os
-import signal
 import statistics
 import subprocess
 import time
@@ -14,8 +12,8 @@ from pathlib import Path
 
 import pytest
 
-from conftest import (CYCLE_STEPS, SOURCE, Recorder, data_id, e2e, finish, read_csv, record,
-                      start)
+from conftest import (CYCLE_STEPS, SOURCE, Recorder, check_candump, check_frames, frames_of,
+                      read_csv, record, run_pair)
 
 # Real-time tolerance per message. Natively (a real kernel, an idle-enough host): p99 of
 # |period - 10 ms| < 3 ms, no gap > 30 ms. Under QEMU TCG (tools/vcan-vm on this loaded 2-core
@@ -29,80 +27,6 @@ EMULATED = "QEMU" in Path("/proc/cpuinfo").read_text(errors="replace") or \
 MEAN_TOLERANCE_MS = 0.5
 P99_TOLERANCE_MS = 100.0 if EMULATED else 3.0
 MAX_GAP_MS = 500.0 if EMULATED else 30.0
-
-
-def frames_of(messages):
-    return [(m.arbitration_id, bytes(m.data)) for m in messages]
-
-
-def run_pair(out, cycle_file, mode, extra_plant=()):
-    """Starts candump -L and a python-can recorder on vcan0, then hhv ecu and hhv plant in `mode`.
-    Returns (plant rc, plant json, ecu rc, ecu json, recorded messages, candump lines)."""
-    candump = subprocess.Popen(["candump", "-L", "-r", str(64 << 20), "vcan0"], stdout=open(out / "candump.log", "w"),
-                               stderr=subprocess.DEVNULL)
-    rec = Recorder("vcan0")
-    time.sleep(0.5)
-    ecu = start(["ecu", "--bus", "vcan0", "--mode", mode, "--idle-timeout-s", "60", "--json",
-                 "--trace", out / "ecu.log"], out, "ecu")
-    time.sleep(0.5)
-    plant = start(["plant", "--bus", "vcan0", "--mode", mode, "--cycle", cycle_file,
-                   "--ecu-timeout-ms", "2000", "--wait-ecu-s", "30", "--json", "--no-baseline",
-                   "--no-progress", "--csv", out / "plant.csv", "--trace", out / "plant.log",
-                   *extra_plant], out, "plant")
-    prc, pj, perr = finish(plant, out, "plant")
-    erc, ej, eerr = finish(ecu, out, "ecu")
-    messages = rec.stop()
-    # candump writes through stdio to a file (over 9p in the VM): let it drain before SIGINT.
-    size, since = -1, time.monotonic()
-    while time.monotonic() - since < 2.0:
-        time.sleep(0.2)
-        now = (out / "candump.log").stat().st_size
-        if now != size:
-            size, since = now, time.monotonic()
-    candump.send_signal(signal.SIGINT)
-    candump.wait(timeout=10)
-    assert prc == 0, perr
-    assert erc == 0, eerr
-    return pj, ej, messages, (out / "candump.log").read_text().splitlines()
-
-
-def check_frames(db, messages, plant, ecu):
-    """No frame lost (alive counters continuous per message, count = sent), CRCs valid."""
-    assert len(messages) == plant["frames"]["sent"] + ecu["frames"]["sent"]
-    assert plant["frames"]["dropped"] == 0 and ecu["frames"]["dropped"] == 0
-    last = {}
-    per_id = collections.Counter()
-    for m in messages:
-        assert m.dlc == 8 and not m.is_error_frame
-        name = db.get_message_by_frame_id(m.arbitration_id).name
-        per_id[name] += 1
-        assert m.data[0] == e2e.crc_of(bytes(m.data), data_id(db, name)), f"bad CRC on {name}"
-        counter = m.data[1] & 0x0F
-        if name in last:
-            assert counter == (last[name] + 1) & 0x0F, f"{name}: counter {last[name]} -> {counter}"
-        last[name] = counter
-    assert set(per_id) == {"PLANT_SYNC", "PLANT_WHEEL", "PLANT_DEMAND", "PLANT_ENGINE",
-                           "PLANT_CVT", "ECU_COMMAND", "ECU_STATUS"}
-    return per_id
-
-
-def check_candump(messages, candump_lines):
-    """candump -L saw exactly the frames python-can recorded, in the same order."""
-    import can
-    parsed = []
-    for line in candump_lines:
-        stamp, channel, frame = line.split()
-        ident, data = frame.split("#")
-        assert channel == "vcan0"
-        parsed.append((int(ident, 16), bytes.fromhex(data)))
-    # Same frames; per message in the same order. Across messages from two processes the order
-    # may differ between two receivers: a 2-CPU guest delivers each sender's frames from its own
-    # CPU's backlog, so candump and python-can can see the interleaving differently.
-    recorded = frames_of(messages)
-    assert len(parsed) == len(recorded)
-    by_id = lambda frames: {i: [d for j, d in frames if j == i] for i, _ in frames}  # noqa: E731
-    assert by_id(parsed) == by_id(recorded)
-    assert can  # python-can parsed the same log format in the replay test
 
 
 @pytest.fixture(scope="module")

@@ -95,7 +95,8 @@ def test_spoofed_swashplate_command_from_a_foreign_sender(db, cycle_file, loopba
                 continue
             step = db.decode_message(0x080, m.data, decode_choices=False)["SyncStep"]
             raw = message.encode({"CmdCrc": 0, "CmdAliveCounter": 0, "CmdValid": 1,
-                                  "CmdMotorDisplacement": 1.0, "CmdStepEcho": step & 0xFFFF})
+                                  "CmdEngineStop": 0, "CmdMotorDisplacement": 1.0,
+                                  "CmdStepEcho": step & 0xFFFF})
             data = e2e.protect(bytes(raw), data_id(db, "ECU_COMMAND"), counter)
             counter = (counter + 1) & 0x0F
             bus.send(can.Message(arbitration_id=0x090, is_extended_id=False, data=data))
