@@ -11,9 +11,8 @@ The accumulator mode (docs/accumulator.md) adds PLANT_ACCUM and ECU_ENERGY; when
 bus the summary has an `accumulator` section: SOC and pressure at the first and last PLANT_ACCUM
 and their range, the time shares of ECU_ENERGY's EnergyMode and fault flags, the share of
 CmdEngineStop = 1 and of a negative command, the time the engine stood (PLANT_ENGINE 0 rpm) and
-its stops and starts, the equivalence factor's range. Without them it is None. The plant charges
-each engine restart's fuel as a lump PLANT_ENGINE.FuelRate does not carry, so in this mode the
-bus' fuel is `hhv run`'s fuel_g minus its restart_fuel_g.
+its stops and starts, the equivalence factor's range. Without them it is None. Fuel is only what
+PLANT_ENGINE.FuelRate carries: restart fuel the plant books outside it is not on the bus.
 """
 from __future__ import annotations
 
@@ -128,9 +127,8 @@ def _accumulator(trace: Trace) -> Optional[dict]:
     if engine is not None and ENGINE_SPEED[1] in engine.values:
         stopped = engine.column(ENGINE_SPEED[1]) == 0
         out["engine_stopped_s"] = float(engine.hold_s[stopped].sum())
-        # Stops and starts as the bus shows them: the engine speed reaching 0 and leaving it. The
-        # plant charges each restart's fuel as a lump that FuelRate does not carry (restart_fuel_g
-        # in `hhv run --json`): fuel_g above is without it.
+        # Stops and starts as the bus shows them: the engine speed reaching 0 and leaving it.
+        # Fuel a plant charges for a restart outside FuelRate is not in fuel_g (docs).
         out["engine_stops"] = int((~stopped[:-1] & stopped[1:]).sum())
         out["engine_starts"] = int((stopped[:-1] & ~stopped[1:]).sum())
     return out
@@ -298,7 +296,7 @@ def _accumulator_lines(a: Optional[dict]) -> list:
         lines.append("energy      " + "  ".join(f"{k} {100 * v:.1f} %" for k, v in a["energy_modes"].items()))
     if a["engine_stopped_s"] is not None:
         lines.append(f"engine      stopped {a['engine_stopped_s']:.2f} s (PLANT_ENGINE 0 rpm): {a['engine_stops']} stops, "
-                     f"{a['engine_starts']} starts (their restart fuel is not on the bus, nor in fuel above)")
+                     f"{a['engine_starts']} starts")
     command = []
     if a["engine_stop_command_share"] is not None:
         command.append(f"engine stop {100 * a['engine_stop_command_share']:.1f} % of the time (CmdEngineStop)")
