@@ -143,7 +143,10 @@ void Plant::advance_accumulator() {
     const double regen_J = brake_Nm > 0.0 ? vstep.work.brake_J * regen_Nm / brake_Nm : 0.0;
     const double hyd_drive_J = drive_Nm > 0.0 ? vstep.work.drive_J * hyd_Nm / drive_Nm : 0.0;
     ledger_.fuel_J += fuel_J;
-    if (engine_state.at_idle_floor) ledger_.idle_fuel_J += fuel_J;
+    if (engine_state.at_idle_floor) {  // the idle flow, not the start enrichment on top
+      ledger_.idle_fuel_J +=
+          (engine_state.fuel_rate_g_s - engine_state.restart_fuel_rate_g_s) * dt_s_ * fuel_J_per_g_;
+    }
     ledger_.engine_brake_J += brake_power_J;
     ledger_.engine_loss_J += fuel_J - brake_power_J;
     ledger_.drivetrain_loss_J += brake_power_J - (vstep.work.drive_J - hyd_drive_J);

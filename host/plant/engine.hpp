@@ -26,6 +26,9 @@ struct EngineParams {
   /// fuel: 2 s × 0.255 g/s = 0.51 g. An assumption, stated: docs/accumulator.md gives the
   /// result's sensitivity to it.
   double restart_fuel_idle_s = 2.0;
+  /// The restart's fuel is burnt over this long after the restart, on top of the running
+  /// engine's flow (start enrichment), so the fuel rate sensor carries it too, s.
+  double restart_enrichment_s = 1.0;
 };
 
 /// The engine's operating point during one internal step.
@@ -39,7 +42,10 @@ struct EngineState {
   bool over_wot = false;         ///< torque above the WOT line at this speed (Eq. 3.7)
   bool over_speed = false;       ///< speed above the maximum (Eq. 3.8)
   bool running = true;           ///< false while stopped (stop/start): no speed, torque, fuel
-  double restart_fuel_g = 0.0;   ///< fuel of a restart in this step, g (in fuel_g, not the rate)
+  double restart_fuel_rate_g_s = 0.0;  ///< start enrichment, g/s (part of fuel_rate_g_s)
+  /// Restart fuel not burnt when the engine stopped again within its enrichment, burnt at the
+  /// stop, g (in fuel_g, not in the rate); 0 otherwise.
+  double restart_fuel_g = 0.0;
 };
 
 /// The engine: a map, no internal dynamics (the thesis is quasi-static; crankshaft inertia is
@@ -83,11 +89,10 @@ class Engine {
   const EngineState& step(double dt_s, double speed_rad_s, double torque_Nm, double brake_power_W,
                           double bsfc_g_per_kWh, double fuel_map_g_s) {
     state_.restart_fuel_g = 0.0;
-    if (!state_.running) {  // a restart: its fuel at once
+    if (!state_.running) {  // a restart: its fuel over the enrichment time
       state_.running = true;
       ++starts_;
-      state_.restart_fuel_g = params_.restart_fuel_idle_s * params_.idle_fuel_rate_g_s;
-      fuel_g_ += state_.restart_fuel_g;
+      restart_fuel_left_g_ += params_.restart_fuel_idle_s * params_.idle_fuel_rate_g_s;
     }
     state_.speed_rad_s = speed_rad_s;
     state_.torque_Nm = torque_Nm;
@@ -97,6 +102,17 @@ class Engine {
     state_.at_idle_floor = unloaded || (params_.idle_floor_while_loaded &&
                                         !(fuel_map_g_s > params_.idle_fuel_rate_g_s));
     state_.fuel_rate_g_s = state_.at_idle_floor ? params_.idle_fuel_rate_g_s : fuel_map_g_s;
+    state_.restart_fuel_rate_g_s = 0.0;
+    if (restart_fuel_left_g_ > 0.0) {
+      const double full_rate = params_.restart_enrichment_s > 0.0
+                                   ? params_.restart_fuel_idle_s * params_.idle_fuel_rate_g_s /
+                                         params_.restart_enrichment_s
+                                   : restart_fuel_left_g_ / dt_s;
+      const double burnt_g = std::min(restart_fuel_left_g_, full_rate * dt_s);
+      restart_fuel_left_g_ -= burnt_g;
+      state_.restart_fuel_rate_g_s = burnt_g / dt_s;
+      state_.fuel_rate_g_s += state_.restart_fuel_rate_g_s;
+    }
     state_.over_speed = speed_rad_s > model_.engine_max_speed_rad_s;
     // 1e-4: the drive limit is taken at the step's starting speed, the point at its mean speed.
     state_.over_wot = torque_Nm > wot_Nm(speed_rad_s) * (1.0 + 1e-4);  // Eq. 3.7
@@ -111,6 +127,9 @@ class Engine {
     if (state_.running) ++stops_;
     state_ = EngineState{};
     state_.running = false;
+    state_.restart_fuel_g = restart_fuel_left_g_;  // stopped within the enrichment: burnt now
+    fuel_g_ += restart_fuel_left_g_;
+    restart_fuel_left_g_ = 0.0;
     return state_;
   }
   /// Stops so far (transitions running → stopped). Costs O(1).
@@ -131,6 +150,7 @@ class Engine {
   double wot_c0_, wot_c1_, wot_c2_;
   EngineState state_{};
   double fuel_g_ = 0.0;
+  double restart_fuel_left_g_ = 0.0;  ///< restart fuel still to burn (enrichment)
   std::uint64_t stops_ = 0, starts_ = 0;
 };
 
