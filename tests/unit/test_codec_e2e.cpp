@@ -628,8 +628,13 @@ void draw_field(const hhv::can::SignalInfo& s, Field& field, std::mt19937_64& rn
   } else if (how == 0) {
     field = static_cast<Field>(rng());  // anything the type holds
   } else {
-    field = static_cast<Field>(std::clamp<std::int64_t>(
-        raw(rng), std::numeric_limits<Field>::min(), std::numeric_limits<Field>::max()));
+    // The type's limits as int64 (a uint64 field's maximum does not fit: take INT64_MAX).
+    const auto type_min = static_cast<std::int64_t>(std::numeric_limits<Field>::min());
+    const std::int64_t type_max =
+        (sizeof(Field) < sizeof(std::int64_t) || std::is_signed_v<Field>)
+            ? static_cast<std::int64_t>(std::numeric_limits<Field>::max())
+            : std::numeric_limits<std::int64_t>::max();
+    field = static_cast<Field>(std::clamp<std::int64_t>(raw(rng), type_min, type_max));
   }
 }
 
