@@ -57,11 +57,7 @@ control::ControllerCalibration<double> ecu_calibration(control::Algorithm algori
   cal.algorithm = algorithm;
   cal.step_period_s = step_period_s;
   // The ECU knows the physical limits of the CVT it drives: those the plant simulates.
-  const plant::CvtLimitParams plant_limits{};
-  cal.cvt_limits.enabled = true;
-  cal.cvt_limits.pump_max_speed_rad_s = plant_limits.pump_max_speed_rad_s;
-  cal.cvt_limits.motor_max_speed_rad_s = plant_limits.motor_max_speed_rad_s;
-  cal.cvt_limits.max_pressure_Pa = plant_limits.max_pressure_Pa;
+  cal.cvt_limits = plant::CvtLimitParams{}.model_limits();
   return cal;
 }
 

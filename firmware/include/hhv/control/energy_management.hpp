@@ -277,7 +277,9 @@ EnergyDecision<Real> energy_management_step(const AccumulatorCalibration<Real>& 
     }
   }
   d.alpha_m = best_alpha;
-  d.equivalent_fuel_g_s = best;
+  // Nothing feasible (the engine over WOT at every stroke the motor may take): α̂m = 0, the
+  // plant's fallback, and no cost to report (0, not the search's sentinel).
+  d.equivalent_fuel_g_s = best < Real(1e29) ? best : Real(0);
   d.mode = best_alpha > Real(0)   ? EnergyMode::assist
            : best_alpha < Real(0) ? EnergyMode::engine_charging
                                   : EnergyMode::engine_only;
