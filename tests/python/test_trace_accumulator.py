@@ -5,7 +5,7 @@
 On a real trace the summary must agree with the run's own CSV and JSON: the SOC and pressure on
 the bus are the plant's start-of-step values (the CSV's previous row), the EnergyMode, CmdEngineStop
 and negative-command shares are the CSV's, the engine stops/starts and stopped time are the
-run's, and the bus' fuel is the run's fuel_g (less any restart fuel FuelRate does not carry). A bad
+run's, and the bus' fuel is the run's fuel_g, engine restarts included. A bad
 CRC or a lost frame of the two new messages is counted; bus load is busload.py's with all nine
 messages; decode has their columns; plot draws accumulator.png. Synthesised traces check the
 fault-flag shares exactly and that the default mode has no accumulator section."""
@@ -163,11 +163,13 @@ def test_summary_agrees_with_the_run(ece15, ece15_summary):
     assert a["engine_stopped_s"] == pytest.approx(
         STEP_S * sum(r["engine_running"] == "0" for r in rows[:-1]), abs=1e-9)
     assert a["engine_stopped_s"] == pytest.approx(acc["engine_off_s"], abs=2 * STEP_S)
-    # Fuel: the run's, to the bus' resolution, when FuelRate carries the restarts' fuel; else (a
-    # plant that books it as a lump per start, as up to c507024) the run's minus restart_fuel_g.
+    # Fuel: the run's, to the bus' resolution, restarts included: the plant burns a restart's fuel
+    # through FuelRate (start enrichment). Before 30fa184 it booked it as a lump the bus did not
+    # carry, and the bus' fuel was restart_fuel_g short (3.57 g of 45.12 g on ECE15).
     s = ece15_summary
-    if s["fuel_g"] != pytest.approx(result["fuel_g"], rel=0.005):
-        assert s["fuel_g"] + acc["restart_fuel_g"] == pytest.approx(result["fuel_g"], rel=0.005)
+    assert acc["restart_fuel_g"] > 0
+    assert s["fuel_g"] == pytest.approx(result["fuel_g"], rel=0.005)
+    assert s["fuel_economy_mpg"] == pytest.approx(result["fuel_economy_mpg"], rel=0.005)
     assert s["distance_m"] == pytest.approx(result["distance_m"], rel=0.01)
 
 

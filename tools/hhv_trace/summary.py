@@ -12,7 +12,7 @@ bus the summary has an `accumulator` section: SOC and pressure at the first and 
 and their range, the time shares of ECU_ENERGY's EnergyMode and fault flags, the share of
 CmdEngineStop = 1 and of a negative command, the time the engine stood (PLANT_ENGINE 0 rpm) and
 its stops and starts, the equivalence factor's range. Without them it is None. Fuel is only what
-PLANT_ENGINE.FuelRate carries: restart fuel the plant books outside it is not on the bus.
+PLANT_ENGINE.FuelRate carries (the plant burns an engine restart's fuel through it).
 """
 from __future__ import annotations
 
@@ -128,7 +128,6 @@ def _accumulator(trace: Trace) -> Optional[dict]:
         stopped = engine.column(ENGINE_SPEED[1]) == 0
         out["engine_stopped_s"] = float(engine.hold_s[stopped].sum())
         # Stops and starts as the bus shows them: the engine speed reaching 0 and leaving it.
-        # Fuel a plant charges for a restart outside FuelRate is not in fuel_g (docs).
         out["engine_stops"] = int((~stopped[:-1] & stopped[1:]).sum())
         out["engine_starts"] = int((stopped[:-1] & ~stopped[1:]).sum())
     return out
