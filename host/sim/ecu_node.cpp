@@ -39,10 +39,15 @@ void EcuNode::step(std::uint64_t now_us) {
   if (out.motor_displacement_command > 0.0) ++report_.cvt_engaged_steps;
   const control::Counters& c = controller_.counters();
   std::uint64_t e2e = 0, range = 0, timeouts = 0;
-  for (const auto& input : c.input) {
+  auto add = [&](const control::InputCounters& input) {
     e2e += std::uint64_t{input.crc_errors} + input.counter_errors + input.dlc_errors;
     range += input.range_errors;
     timeouts += input.timeouts;
+  };
+  for (const auto& input : c.input) add(input);
+  // The accumulator mode's PLANT_ACCUM, supervised by a monitor of its own (slot 0).
+  if (controller_.calibration().accumulator.enabled) {
+    add(controller_.accumulator_monitor().counters(control::InputId::sync));
   }
   report_.e2e_errors = e2e;
   report_.range_errors = range;

@@ -26,6 +26,7 @@ STEP_S = 0.010
 DEGRADED_RAMP_PER_S = 10.0          # ControllerCalibration::degraded_ramp_per_s
 ACCUMULATOR_RATE_PER_S = 20.0       # AccumulatorCalibration::rate_limit_per_s
 TIMEOUT_STEPS = 3                   # PLANT_ACCUM's 30 ms timeout (= 3 steps)
+RECOVERY_GOOD_STEPS = 10             # ControllerCalibration::recovery_good_steps
 ENGINE_DWELL_STEPS = 200            # AccumulatorCalibration::engine_min_dwell_s = 2 s
 NONE, MOTOR_ONLY, REGENERATING = 0, 3, 5  # EnergyMode VAL_ table
 
@@ -131,7 +132,8 @@ def reaction(rows, fault_steps):
             for f in flags_of(by_rel[r]["ECU_ENERGY"]):
                 flag_first.setdefault(f, r)
     recovered = first(lambda a: not flags_of(a["ECU_ENERGY"]), start=fault_steps)
-    back = by_rel[recovered] if recovered is not None else None
+    acting = first(lambda a: a["ECU_ENERGY"]["EnergyMode"] != NONE, start=fault_steps)
+    back = by_rel[acting] if acting is not None else None
     return_to = first(lambda a: abs(cmd(a) - cmd(before)) < 1e-3, start=fault_steps)
     return {
         "mode_before": before["ECU_ENERGY"]["EnergyMode"],
@@ -153,6 +155,7 @@ def reaction(rows, fault_steps):
         "ecu_status_flags": sorted({f for r in by_rel for f in flags_set(by_rel[r]["ECU_STATUS"])}),
         "frame_order": sorted({tuple(a["order"]) for a in by_rel.values()}),
         "good_steps_to_recover": None if recovered is None else recovered - fault_steps + 1,
+        "good_steps_to_act_again": None if acting is None else acting - fault_steps + 1,
         "mode_after": None if back is None else back["ECU_ENERGY"]["EnergyMode"],
         "command_after": None if back is None else round(cmd(back), 4),
         "steps_until_command_before_again": None if return_to is None
@@ -178,9 +181,11 @@ def check(m, detect_within):
                for a, b in zip(ramp, ramp[1:])), m
     # PLANT_ACCUM is not one of ECU_STATUS's inputs: no flag there, never DEGRADED.
     assert m["ecu_status_flags"] == [] and DEGRADED not in m["ecu_states_during_fault"], m
-    # Recovery: the first good PLANT_ACCUM clears the flags and the energy management acts again;
-    # the command comes back at the accumulator's rate limit (0.2 a step).
+    # Recovery: the first good PLANT_ACCUM clears the flags; the energy management acts again
+    # after recovery_good_steps (10) good steps in a row, like the other inputs; the command
+    # comes back at the accumulator's rate limit (0.2 a step).
     assert m["good_steps_to_recover"] == 1, m
+    assert m["good_steps_to_act_again"] == RECOVERY_GOOD_STEPS, m
     assert m["mode_after"] not in (None, NONE), m
     assert m["command_after"] == pytest.approx(
         math.copysign(ACCUMULATOR_RATE_PER_S * STEP_S, m["command_before"]), abs=1e-3), m
@@ -209,8 +214,12 @@ def test_plant_accum_corrupted_then_stopped(db, points, tmp_path):
     assert stopped["flags_first_step"] == {"FltAccumTimeout": TIMEOUT_STEPS - 1}, stopped
     # The engine stop is not given back at once: a new stop waits for the 2 s dwell again.
     assert corrupted["engine_stop_after"] == [0], corrupted
-    # Braking resumes at once and reaches the same stroke at 0.2 a step.
+    # Braking resumes after the recovery run and reaches the same stroke at 0.2 a step.
     assert stopped["mode_after"] == REGENERATING, stopped
-    assert stopped["steps_until_command_before_again"] == math.ceil(
+    assert stopped["steps_until_command_before_again"] == RECOVERY_GOOD_STEPS - 1 + math.ceil(
         round(abs(stopped["command_before"]) / (ACCUMULATOR_RATE_PER_S * STEP_S), 6)), stopped
     assert ej["steps"] >= sum(p[2] + p[3] + p[4] for p in PHASES)
+    # hhv ecu's JSON counts PLANT_ACCUM's faults with the other inputs': the corrupted frames
+    # and both timeout episodes.
+    assert ej["e2e_errors"] >= corrupted["fault_steps"], ej
+    assert ej["timeouts"] >= 2, ej

@@ -312,12 +312,20 @@ class Controller {
  private:
   /// The accumulator mode, after the core: replaces the core's command by the energy
   /// management's signed α̂m, rate-limited; in INIT the core's (invalid) command stands; in
-  /// DEGRADED or with PLANT_ACCUM lost the command ramps to 0 at degraded_ramp_per_s.
+  /// DEGRADED, with PLANT_ACCUM lost, or until it has been valid for recovery_good_steps steps
+  /// in a row, the command ramps to 0 at degraded_ramp_per_s and the engine runs.
   /// Cost: one energy_management_step (≤ 22 BSFC evaluations).
   void energy_management(std::uint64_t now_us) noexcept {
     accum_monitor_.evaluate(cal_.timeouts, now_us, accum_validity_);
+    // PLANT_ACCUM recovers like the other inputs: recovery_good_steps valid steps in a row.
+    if (!accum_validity_[0].valid) {
+      accum_good_run_ = 0;
+    } else if (accum_good_run_ < 0xFFFFFFFFU) {
+      ++accum_good_run_;
+    }
     if (outputs_.state == State::init) return;
-    const bool usable = outputs_.state != State::degraded && accum_validity_[0].valid;
+    const bool usable = outputs_.state != State::degraded && accum_validity_[0].valid &&
+                        accum_good_run_ >= cal_.recovery_good_steps;
     Real target = Real(0), rate = cal_.degraded_ramp_per_s;
     if (usable) {
       energy_decision_ = energy_management_step(
@@ -372,14 +380,22 @@ class Controller {
     m.cmd_motor_displacement = outputs_.motor_displacement_command;
     m.cmd_step_echo = static_cast<std::uint16_t>(last_sync_step_ & 0xFFFFU);
     m.cmd_engine_stop = cal_.accumulator.enabled && energy_decision_.engine_stop;
-    m.alive_counter = command_counter_;
+    encode_and_send(m, command_counter_, command_frame_);
+  }
+
+  /// Encodes `m` with the alive counter `counter` (then advanced), keeps the frame in `last`
+  /// and sends it; a codec refusal is counted and nothing is sent or kept. Returns nothing.
+  /// Cost: one encode (9 CRC look-ups) and the hook's.
+  template <typename Message>
+  void encode_and_send(Message& m, std::uint8_t& counter, hhv::can::Frame& last) noexcept {
+    m.alive_counter = counter;
     hhv::can::Frame f{};
     if (hhv::can::encode(m, f) != hhv::can::Status::ok) {
       count_up(encode_failures_);
       return;
     }
-    command_frame_ = f;
-    command_counter_ = hhv::can::e2e::next_counter(command_counter_);
+    last = f;
+    counter = hhv::can::e2e::next_counter(counter);
     send(f);
   }
 
@@ -398,15 +414,7 @@ class Controller {
     m.equivalence_factor = clamp_finite(energy_decision_.equivalence_factor, Real(0), Real(60));
     m.equivalent_fuel_rate_g_s =
         clamp_finite(energy_decision_.equivalent_fuel_g_s, Real(0), Real(60));
-    m.alive_counter = energy_counter_;
-    hhv::can::Frame out{};
-    if (hhv::can::encode(m, out) != hhv::can::Status::ok) {
-      count_up(encode_failures_);
-      return;
-    }
-    energy_frame_ = out;
-    energy_counter_ = hhv::can::e2e::next_counter(energy_counter_);
-    send(out);
+    encode_and_send(m, energy_counter_, energy_frame_);
   }
 
   /// Encodes this step's ECU_STATUS from the outputs (1:1) and sends it; a codec refusal is
@@ -445,15 +453,7 @@ class Controller {
         clamp_finite(outputs_.predicted_overall_efficiency * Real(100), Real(0), Real(100));
     m.pred_eff_conventional_pct =
         clamp_finite(outputs_.predicted_conventional_efficiency * Real(100), Real(0), Real(100));
-    m.alive_counter = status_counter_;
-    hhv::can::Frame out{};
-    if (hhv::can::encode(m, out) != hhv::can::Status::ok) {
-      count_up(encode_failures_);
-      return;
-    }
-    status_frame_ = out;
-    status_counter_ = hhv::can::e2e::next_counter(status_counter_);
-    send(out);
+    encode_and_send(m, status_counter_, status_frame_);
   }
 
   /// Gathers the monitor's, the core's and the adapter's counters into counters_. Returns
@@ -507,6 +507,7 @@ class Controller {
   Real brake_demand_Nm_ = Real(0);           ///< freshest valid BrakeTorqueDemand, N·m
   Real accum_command_ = Real(0);             ///< the rate-limited signed command
   EnergyMemory energy_memory_{};             ///< engine stop/start dwell
+  std::uint32_t accum_good_run_ = 0;         ///< consecutive steps with PLANT_ACCUM valid
   std::uint8_t energy_counter_ = 0;          ///< ECU_ENERGY alive counter
   hhv::can::Frame energy_frame_{};           ///< ECU_ENERGY of the latest step
   EnergyDecision<Real> energy_decision_{};   ///< of the latest step
