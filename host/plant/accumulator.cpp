@@ -14,13 +14,7 @@ void Plant::advance_accumulator() {
   const hhv::model::Calibration<double>& m = cal_.model;
   const AccumulatorParams& ap = cal_.accumulator;
 
-  const CommandDecision cmd = link_.decide(step_index_);
-  if (cmd.timed_out && cal_.expect_controller) {
-    ++command_timeout_steps_;
-    if (!in_timeout_) ++command_timeouts_;
-  }
-  in_timeout_ = cmd.timed_out;
-  gear_ = hhv::model::gear_for_speed(m, vehicle_.speed_m_s());  // Table 3-7
+  const CommandDecision cmd = begin_control_step();
   const double gearbox_ratio = hhv::model::gear_ratio(m, gear_);
   const double inv_r = 1.0 / m.wheel_radius_m;
   const double v_start = vehicle_.speed_m_s();

@@ -158,13 +158,7 @@ void Plant::advance() {
   const hhv::model::Calibration<double>& m = cal_.model;
 
   // Phase 0 (once per control step): the command and the gear.
-  const CommandDecision cmd = link_.decide(step_index_);
-  if (cmd.timed_out && cal_.expect_controller) {
-    ++command_timeout_steps_;
-    if (!in_timeout_) ++command_timeouts_;
-  }
-  in_timeout_ = cmd.timed_out;
-  gear_ = hhv::model::gear_for_speed(m, vehicle_.speed_m_s());  // Table 3-7
+  const CommandDecision cmd = begin_control_step();
   const double gearbox_ratio = hhv::model::gear_ratio(m, gear_);
   const double inv_r = 1.0 / m.wheel_radius_m;
   const double v_start = vehicle_.speed_m_s();
@@ -271,6 +265,17 @@ void Plant::advance() {
   record_.brake_torque_Nm = std::max(0.0, -last_driver_.torque_request_Nm);
   record_.pump_ratio = last_cvt_.pump_ratio;
   record_.pressure_Pa = last_cvt_.pressure_Pa;
+}
+
+CommandDecision Plant::begin_control_step() {
+  const CommandDecision cmd = link_.decide(step_index_);
+  if (cmd.timed_out && cal_.expect_controller) {
+    ++command_timeout_steps_;
+    if (!in_timeout_) ++command_timeouts_;
+  }
+  in_timeout_ = cmd.timed_out;
+  gear_ = hhv::model::gear_for_speed(cal_.model, vehicle_.speed_m_s());  // Table 3-7
+  return cmd;
 }
 
 void Plant::fill_step_record(const CommandDecision& cmd, const EngineState& engine_state,

@@ -87,6 +87,9 @@ class Plant {
   /// advance() with the accumulator (cal_.accumulator.enabled): the motor works both ways on
   /// the accumulator, the engine drives through the mechanical path. docs/accumulator.md.
   void advance_accumulator();
+  /// Phase 0 of a control step, both modes: the command to apply (timeouts counted when a
+  /// controller is expected) and the gear for the present speed (gear_). Cost: O(1).
+  CommandDecision begin_control_step();
   /// Writes the fields of record_ both modes share, for the step just ended (step_index_ − 1):
   /// time, cycle, vehicle, driver, engine, command and actuator. Cost: one cycle look-up.
   void fill_step_record(const CommandDecision& cmd, const EngineState& engine_state,
