@@ -9,6 +9,7 @@
 #include "hhv/control/core.hpp"
 #include "hhv/control/grow_only.hpp"
 #include "hhv/control/input_monitor.hpp"
+#include "hhv/control/output_messages.hpp"
 #include "hhv/control/platform.hpp"
 #include "hhv/control/signals.hpp"
 #include "hhv/model/model.hpp"
@@ -122,8 +123,9 @@ class Controller {
 
   /// One fixed step at `now_us`: the inputs' validity (timeouts), the core (core.hpp), then
   /// ECU_COMMAND (echoing last_sync_step()), ECU_ENERGY (accumulator mode) and ECU_STATUS
-  /// through hooks.transmit, in that order; clears sync_pending(). Cost: one core_step() (≈ 28
-  /// model evaluations at most by default) plus two or three encodes (9 CRC look-ups each).
+  /// (output_messages.hpp) through hooks.transmit, in that order; clears sync_pending().
+  /// Cost: one core_step() (≈ 28 model evaluations at most by default) plus two or three
+  /// encodes (9 CRC look-ups each).
   void step(std::uint64_t now_us) noexcept {
     count_up(counters_.steps);
     if (!sync_pending_) count_up(counters_.steps_without_sync);
@@ -134,9 +136,14 @@ class Controller {
     } else {
       core_inert_step(inputs_, outputs_);
     }
-    transmit_command();
-    if (cal_.accumulator.enabled) transmit_energy();
-    transmit_status();
+    hhv::can::EcuCommand<Real> command = command_message(outputs_, inputs_.sync_step);
+    encode_and_send(command, command_counter_, command_frame_);
+    if (cal_.accumulator.enabled) {
+      hhv::can::EcuEnergy<Real> energy = energy_message(outputs_);
+      encode_and_send(energy, energy_counter_, energy_frame_);
+    }
+    hhv::can::EcuStatus<Real> status = status_message(outputs_);
+    encode_and_send(status, status_counter_, status_frame_);
     sync_pending_ = false;
   }
 
@@ -216,63 +223,6 @@ class Controller {
     if (hooks_.transmit == nullptr || !hooks_.transmit(hooks_.user, f)) {
       count_up(counters_.transmit_failures);
     }
-  }
-
-  /// The five fault flags of input `id` in this step's outputs. Returns them in the references.
-  /// Cost: five bit tests.
-  void fault_flags(InputId id, bool& timeout, bool& crc, bool& counter, bool& dlc,
-                   bool& range) const noexcept {
-    const InputFaults& f = outputs_.faults;
-    timeout = f.has(id, fault::kTimeout);
-    crc = f.has(id, fault::kCrc);
-    counter = f.has(id, fault::kCounter);
-    dlc = f.has(id, fault::kDlc);
-    range = f.has(id, fault::kRange);
-  }
-
-  /// ECU_COMMAND from the outputs. Returns nothing. Cost: one encode_and_send().
-  void transmit_command() noexcept {
-    hhv::can::EcuCommand<Real> m{};
-    m.cmd_valid = outputs_.command_valid;
-    m.cmd_motor_displacement = outputs_.motor_displacement_command;
-    m.cmd_step_echo = static_cast<std::uint16_t>(inputs_.sync_step & 0xFFFFU);
-    m.cmd_engine_stop = outputs_.energy.engine_stop;
-    encode_and_send(m, command_counter_, command_frame_);
-  }
-
-  /// ECU_ENERGY from the outputs (the energy decision, PLANT_ACCUM's fault flags). Returns
-  /// nothing. Cost: one encode_and_send().
-  void transmit_energy() noexcept {
-    hhv::can::EcuEnergy<Real> m{};
-    const EnergyDecision<Real>& e = outputs_.energy;
-    m.energy_mode = e.mode;
-    fault_flags(InputId::accum, m.flt_accum_timeout, m.flt_accum_crc, m.flt_accum_counter,
-                m.flt_accum_dlc, m.flt_accum_range);
-    m.equivalence_factor = clamp_finite(e.equivalence_factor, Real(0), Real(60));
-    m.equivalent_fuel_rate_g_s = clamp_finite(e.equivalent_fuel_g_s, Real(0), Real(60));
-    encode_and_send(m, energy_counter_, energy_frame_);
-  }
-
-  /// ECU_STATUS from the outputs (1:1). Returns nothing. Cost: one encode_and_send().
-  void transmit_status() noexcept {
-    hhv::can::EcuStatus<Real> m{};
-    m.ecu_state = outputs_.state;
-    fault_flags(InputId::sync, m.flt_sync_timeout, m.flt_sync_crc, m.flt_sync_counter,
-                m.flt_sync_dlc, m.flt_sync_range);
-    fault_flags(InputId::wheel, m.flt_wheel_timeout, m.flt_wheel_crc, m.flt_wheel_counter,
-                m.flt_wheel_dlc, m.flt_wheel_range);
-    fault_flags(InputId::demand, m.flt_demand_timeout, m.flt_demand_crc, m.flt_demand_counter,
-                m.flt_demand_dlc, m.flt_demand_range);
-    fault_flags(InputId::engine, m.flt_engine_timeout, m.flt_engine_crc, m.flt_engine_counter,
-                m.flt_engine_dlc, m.flt_engine_range);
-    fault_flags(InputId::cvt, m.flt_cvt_timeout, m.flt_cvt_crc, m.flt_cvt_counter,
-                m.flt_cvt_dlc, m.flt_cvt_range);
-    m.inactive_reason = outputs_.inactive_reason;
-    m.pred_eff_overall_pct =
-        clamp_finite(outputs_.predicted_overall_efficiency * Real(100), Real(0), Real(100));
-    m.pred_eff_conventional_pct =
-        clamp_finite(outputs_.predicted_conventional_efficiency * Real(100), Real(0), Real(100));
-    encode_and_send(m, status_counter_, status_frame_);
   }
 
   /// Copies the monitor's and the core's counters into counters_ (the adapter counts there
