@@ -2,7 +2,7 @@
 # Benchmark: plant⇄ecu round trips per second on vcan (lockstep, one round trip per control step)
 # against a raw-socket ping-pong (bench/vcan_pingpong.cpp) in the same tools/vcan-vm session.
 #
-# Usage: bench/vcan_roundtrip.sh [--cycle ECE15|FILE] [--count N]
+# Usage: bench/vcan_roundtrip.sh [--cycle ECE15|FILE] [--count N] [--wrap CMD]
 # Prints both rates and their ratio (target >= 0.5, docs/PERFORMANCE.md "vcan round trips").
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
@@ -10,10 +10,12 @@ bin=${HHV_BIN:-$here/build/bin}
 cycle=ECE15
 count=3000
 inside=0
+wrap=""  # --wrap CMD: a command both hhv processes run under, e.g. "chrt --batch 0"
 while [ $# -gt 0 ]; do
   case "$1" in
     --cycle) cycle=${2:?--cycle needs a value}; shift 2 ;;
     --count) count=${2:?--count needs a value}; shift 2 ;;
+    --wrap) wrap=${2?--wrap needs a value}; shift 2 ;;
     --inside) inside=1; shift ;;
     *) echo "vcan_roundtrip.sh: error: unknown argument '$1' (usage: $0 [--cycle C] [--count N])" >&2
        exit 2 ;;
@@ -27,7 +29,8 @@ for program in hhv vcan_pingpong; do
 done
 if [ "$inside" = 0 ]; then
   # One VM boot (or natively where vcan0 exists): everything below runs in the same session.
-  exec "$here/tools/vcan-vm" --timeout 900 -- "$0" --inside --cycle "$cycle" --count "$count"
+  exec "$here/tools/vcan-vm" --timeout 900 -- "$0" --inside --cycle "$cycle" --count "$count" \
+    --wrap "$wrap"
 fi
 
 work=$(mktemp -d)
@@ -35,10 +38,10 @@ trap 'rm -rf "$work"' EXIT
 field() { python3 -c "import json,sys; print(json.load(open(sys.argv[1]))[sys.argv[2]])" "$@"; }
 
 "$bin/vcan_pingpong" --bus vcan0 --count "$count" --json > "$work/ping1.json"
-"$bin/hhv" ecu --bus vcan0 --idle-timeout-s 30 --json > "$work/ecu.json" &
+$wrap "$bin/hhv" ecu --bus vcan0 --idle-timeout-s 30 --json > "$work/ecu.json" &
 ecu=$!
 sleep 1
-"$bin/hhv" plant --bus vcan0 --cycle "$cycle" --ecu-timeout-ms 2000 --wait-ecu-s 30 --json \
+$wrap "$bin/hhv" plant --bus vcan0 --cycle "$cycle" --ecu-timeout-ms 2000 --wait-ecu-s 30 --json \
   --no-baseline --no-progress > "$work/plant.json"
 wait "$ecu"
 "$bin/vcan_pingpong" --bus vcan0 --count "$count" --json > "$work/ping2.json"

@@ -143,3 +143,23 @@ def test_list_shows_every_run_with_its_state_and_command_line(finished):
     assert sum(" ok " in l for l in lines) == 4 and sum(" failed " in l for l in lines) == 4
     assert all("--accumulator --cycle ECE15 --no-baseline" in l for l in lines)
     assert "[controller.accumulator.equivalence_factor=2.0 plant.accumulator.gas_volume_m3=0.01]" in lines[0]
+
+
+def test_overhead_prints_both_figures_and_leaves_no_table(tmp_path):
+    f = write(tmp_path / "c.toml", SMALL)
+    r = campaign("overhead", f, "--runs", "2")
+    assert r.returncode == 0, r.stderr
+    first, second = r.stdout.strip().splitlines()
+    m = re.match(r"2 runs of \S+: serial ([\d.]+) s \((\d+) ms/run\); Dask LocalCluster with 1 "
+                 r"worker\(s\): ([\d.]+) s = cluster start ([\d.]+) s \+ runs ([\d.]+) s", first)
+    assert m, first
+    serial_s, dask_s, start_s, runs_s = (float(m.group(i)) for i in (1, 3, 4, 5))
+    assert serial_s > 0 and runs_s > 0 and start_s > 0 and dask_s >= start_s + runs_s - 0.01
+    m = re.match(r"outside the runs' own wall time: serial ([\d.]+) ms/run, Dask ([\d.]+) ms/run; "
+                 r"Dask's cost per run ([+-][\d.]+) ms", second)
+    assert m, second
+    around_serial, around_dask, cost = (float(m.group(i)) for i in (1, 2, 3))
+    # What is outside the runs is part of each mode's time, and the cost is their difference.
+    assert 0 <= around_serial < serial_s * 1e3 / 2 and 0 <= around_dask < runs_s * 1e3 / 2
+    assert abs(cost - (around_dask - around_serial)) < 0.15
+    assert list(tmp_path.iterdir()) == [tmp_path / "c.toml"]  # the tables were temporary

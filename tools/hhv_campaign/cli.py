@@ -130,6 +130,7 @@ def _cmd_report(args) -> int:
 
 
 def _cmd_overhead(args) -> int:
+    from hhv_campaign import table as tbl
     from hhv_campaign.execute import execute
     campaign, hhv, shared = _load(args)
     n = min(args.runs, len(campaign.runs))
@@ -139,15 +140,25 @@ def _cmd_overhead(args) -> int:
                          progress=False, batch=n)
         dask = execute(campaign, Path(tmp) / "dask.parquet", hhv, shared, workers=args.workers,
                        progress=False, batch=n)
-    if serial.interrupted or dask.interrupted:
-        return EXIT_INTERRUPTED
+        if serial.interrupted or dask.interrupted:
+            return EXIT_INTERRUPTED
+        # Each run's own wall time (exec.wall_s, the hhv subprocess) taken out of both, so that
+        # what is left is the cost around the runs, whatever the machine's load does to them.
+        in_runs = {name: sum(r.get("exec.wall_s") or 0.0
+                             for r in tbl.read_rows(Path(tmp) / f"{name}.parquet"))
+                   for name in ("serial", "dask")}
     runs_s = dask.wall_s - dask.startup_s - dask.shutdown_s
     per_run_ms = (runs_s * args.workers - serial.wall_s) / n * 1e3
+    around_serial_ms = (serial.wall_s - in_runs["serial"]) / n * 1e3
+    around_dask_ms = (runs_s * args.workers - in_runs["dask"]) / n * 1e3
     print(f"{n} runs of {campaign.name}: serial {serial.wall_s:.2f} s "
           f"({serial.wall_s / n * 1e3:.0f} ms/run); Dask LocalCluster with {args.workers} "
           f"worker(s): {dask.wall_s:.2f} s = cluster start {dask.startup_s:.2f} s + runs "
           f"{runs_s:.2f} s + stop {dask.shutdown_s:.2f} s; overhead per run "
           f"{per_run_ms:+.1f} ms (worker-seconds beyond serial / runs)")
+    print(f"outside the runs' own wall time: serial {around_serial_ms:.1f} ms/run, Dask "
+          f"{around_dask_ms:.1f} ms/run; Dask's cost per run {around_dask_ms - around_serial_ms:+.1f}"
+          f" ms (independent of how long the runs take)")
     return 0
 
 
