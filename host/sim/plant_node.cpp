@@ -30,7 +30,7 @@ void PlantNode::open_step() {
 void PlantNode::send_step_frames() {
   frames_.clear();
   plant_.emit_frames(frames_);
-  for (const can::Frame& f : frames_) bus_.send(f);
+  bus_.send_all(frames_);  // one batch: a peer blocked on the bus wakes once per step
 }
 
 // Error frames are counted by the bus; the first one of a run is also reported on stderr.

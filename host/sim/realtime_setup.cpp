@@ -72,6 +72,23 @@ void apply_realtime_setup(const RealtimeSetup& setup) {
   if (setup.rt_priority > 0) set_priority(setup.rt_priority);
 }
 
+bool apply_batch_scheduling() {
+  sched_param param{};
+  param.sched_priority = 0;
+  return sched_setscheduler(0, SCHED_BATCH, &param) == 0;
+}
+
+std::string current_scheduler() {
+  switch (sched_getscheduler(0)) {
+    case SCHED_OTHER: return "SCHED_OTHER";
+    case SCHED_BATCH: return "SCHED_BATCH";
+    case SCHED_IDLE: return "SCHED_IDLE";
+    case SCHED_FIFO: return "SCHED_FIFO";
+    case SCHED_RR: return "SCHED_RR";
+    default: return "unknown";
+  }
+}
+
 nlohmann::json to_json(const RealtimeSetup& setup) {
   return {{"rt_priority", setup.rt_priority},
           {"scheduler", setup.rt_priority > 0 ? "SCHED_FIFO" : "SCHED_OTHER"},

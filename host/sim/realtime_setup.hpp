@@ -32,6 +32,16 @@ inline constexpr std::size_t kPrefaultStackBytes = 512 * 1024;
 /// system calls and kPrefaultStackBytes of stack writes.
 void apply_realtime_setup(const RealtimeSetup& setup);
 
+/// Puts the calling process under SCHED_BATCH, the normal scheduler without wake-up preemption:
+/// a woken peer waits for the running process to block instead of preempting it mid-send. In
+/// lockstep on one CPU (tools/vcan-vm's guest) that saves a process switch per batch of frames.
+/// Needs no privilege. Returns false (errno set) if the kernel refuses. Cost: one system call.
+bool apply_batch_scheduling();
+
+/// The calling process' scheduling policy: "SCHED_OTHER", "SCHED_BATCH", "SCHED_FIFO", … .
+/// Cost: one system call.
+std::string current_scheduler();
+
 /// The set-up as JSON: {rt_priority, scheduler, memory_locked, cpu}. Cost: O(1).
 nlohmann::json to_json(const RealtimeSetup& setup);
 

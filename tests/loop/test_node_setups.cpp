@@ -5,6 +5,7 @@
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <span>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -72,6 +73,53 @@ TEST(NodeSetups, OneProcessOnAWaitingBusEqualsTheLoopbackRun) {
   EXPECT_EQ(r.plant.distance_m, reference.plant.distance_m);
   EXPECT_TRUE(read_all(dir / "loopback.log") == read_all(dir / "waiting.log"));
   fs::remove_all(dir);
+}
+
+// Counts how a node hands its frames to the bus: one by one or in batches.
+class CountingBus final : public hhv::can::Bus {
+ public:
+  explicit CountingBus(hhv::can::Bus& inner) : inner_(inner) {}
+  bool send(const hhv::can::Frame& frame) override {
+    ++single_sends;
+    return inner_.send(frame);
+  }
+  std::size_t send_all(std::span<const hhv::can::Frame> frames,
+                       std::span<bool> taken = {}) override {
+    ++batches;
+    batched_frames += frames.size();
+    return inner_.send_all(frames, taken);
+  }
+  std::optional<hhv::can::ReceivedFrame> receive(std::chrono::microseconds timeout) override {
+    return inner_.receive(timeout);
+  }
+  void shutdown() override { inner_.shutdown(); }
+  hhv::can::BusCounters counters() const override { return inner_.counters(); }
+  std::string interface_name() const override { return inner_.interface_name(); }
+
+  std::uint64_t single_sends = 0;
+  std::uint64_t batches = 0;
+  std::uint64_t batched_frames = 0;
+
+ private:
+  hhv::can::Bus& inner_;
+};
+
+// On a real bus a receiver wakes per send call: the plant hands each step's sensor frames and
+// PLANT_SYNC to the bus as one batch (one sendmmsg on SocketCAN), never frame by frame.
+TEST(NodeSetups, ThePlantSendsEachStepsFramesAsOneBatch) {
+  const auto cycle = short_cycle();
+  LoopbackHub hub(4096, LoopbackHub::Threading::shared);
+  std::uint64_t sim_clock_us = 0;
+  hub.set_clock([&sim_clock_us] { return sim_clock_us; });
+  auto plant_end = hub.connect();
+  auto ecu_end = hub.connect();
+  CountingBus plant_bus(*plant_end);
+  const LoopResult r = hhv::sim::run_closed_loop(cycle, quiet(),
+                                                 {plant_bus, ecu_end.get(), false, &sim_clock_us});
+  ASSERT_GT(r.plant.steps, 1000U);
+  EXPECT_EQ(plant_bus.single_sends, 0U);
+  EXPECT_EQ(plant_bus.batches, r.plant.steps);
+  EXPECT_EQ(plant_bus.batched_frames, 5U * r.plant.steps);  // 4 sensor frames + PLANT_SYNC
 }
 
 // A 4 s cycle (400 steps): a start to 9 mph.

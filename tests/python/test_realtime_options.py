@@ -88,3 +88,32 @@ def test_a_lockstep_run_has_no_real_time_set_up(short_cycle):
     r = hhv("run", "--cycle", short_cycle, "--no-baseline", "--no-progress", "--json")
     assert r.returncode == 0, r.stderr
     assert "realtime_setup" not in json.loads(r.stdout)
+
+
+@pytest.mark.parametrize("scheduler, policy", [(None, "SCHED_BATCH"), ("auto", "SCHED_BATCH"),
+                                               ("batch", "SCHED_BATCH"), ("normal", "SCHED_OTHER")])
+def test_lockstep_runs_under_the_batch_scheduler_unless_told_otherwise(short_cycle, scheduler, policy):
+    extra = [] if scheduler is None else ["--scheduler", scheduler]
+    r = hhv("run", "--cycle", short_cycle, "--no-baseline", "--no-progress", "--json", *extra)
+    assert r.returncode == 0, r.stderr
+    assert json.loads(r.stdout)["scheduler"] == policy
+
+
+def test_the_batch_scheduler_needs_no_privilege(short_cycle):
+    if os.geteuid() != 0:
+        pytest.skip("needs root to switch to an unprivileged user")
+    r = hhv("run", "--cycle", "ECE15", "--no-baseline", "--no-progress", "--json",
+            "--scheduler", "batch", user=65534)  # the built-in cycle: root's tmp is not readable
+    assert r.returncode == 0, r.stderr
+    assert json.loads(r.stdout)["scheduler"] == "SCHED_BATCH"
+
+
+def test_a_real_time_run_refuses_the_batch_scheduler(short_cycle):
+    r = hhv("run", "--mode", "realtime", "--cycle", short_cycle, "--no-baseline", "--no-progress",
+            "--scheduler", "batch")
+    assert r.returncode == 2
+    assert "--scheduler batch: a real-time run needs its wake-ups on time" in one_line(r.stderr)
+    r = hhv("run", "--mode", "realtime", "--cycle", short_cycle, "--no-baseline", "--no-progress",
+            "--json")
+    assert r.returncode == 0, r.stderr
+    assert json.loads(r.stdout)["scheduler"] == "SCHED_OTHER"

@@ -2,7 +2,9 @@
 // registered here once, and their values turned into the loop's options (loop_options.hpp).
 #include "apps/hhv/loop_options.hpp"
 
+#include <cerrno>
 #include <chrono>
+#include <cstring>
 #include <cstdint>
 #include <iostream>
 
@@ -55,9 +57,26 @@ void add_realtime_options(CLI::App& sub, NodeCli& cli) {
                "Real time: lock all memory (mlockall) and pre-fault the stack before the run");
   sub.add_option("--cpu", cli.realtime.cpu, "Real time: run on this one CPU (affinity)")
       ->check(CLI::Range(0, 4095));
+  sub.add_option("--scheduler", cli.scheduler,
+                 "Lockstep: batch (SCHED_BATCH: a woken peer does not preempt a sender, one "
+                 "process switch per batch of frames), normal, or auto (batch in lockstep, "
+                 "normal in real time)")
+      ->check(CLI::IsMember({"auto", "normal", "batch"}))
+      ->capture_default_str();
 }
 
 void apply_realtime_options(const NodeCli& cli) {
+  if (cli.mode == "realtime" && cli.scheduler == "batch") {
+    throw std::invalid_argument(
+        "--scheduler batch: a real-time run needs its wake-ups on time; use normal, auto or "
+        "--rt-priority");
+  }
+  if (cli.mode != "realtime" && cli.scheduler != "normal" && !sim::apply_batch_scheduling() &&
+      cli.scheduler == "batch") {
+    throw sim::RealtimeSetupError(std::string("--scheduler batch: sched_setscheduler(SCHED_BATCH) "
+                                              "failed (") + std::strerror(errno) +
+                                  "); use --scheduler normal");
+  }
   if (!cli.realtime.any()) return;
   if (cli.mode != "realtime") {
     throw std::invalid_argument(
@@ -67,6 +86,7 @@ void apply_realtime_options(const NodeCli& cli) {
 }
 
 void add_realtime_json(const NodeCli& cli, nlohmann::json& json) {
+  json["scheduler"] = sim::current_scheduler();
   if (cli.mode == "realtime") json["realtime_setup"] = sim::to_json(cli.realtime);
 }
 

@@ -22,6 +22,7 @@ struct NodeCli {
   double restart_fuel_idle_s = 2.0;  ///< --restart-fuel-idle-s: a restart's fuel, s of idle
   std::string calibration;  ///< --calibration: JSON file of named calibration values, "" = none
   sim::RealtimeSetup realtime;  ///< --rt-priority, --lock-memory, --cpu (realtime mode only)
+  std::string scheduler = "auto";  ///< --scheduler: auto (batch in lockstep), normal or batch
 };
 
 /// The values of the options of the plant side (`hhv run`, `hhv plant`), with their defaults.
@@ -59,16 +60,18 @@ CLI::Option* add_ecu_timeout_option(CLI::App& sub, double& ecu_timeout_ms, const
 /// looks like more than one sender's. Returns the option; costs one allocation.
 CLI::Option* add_sender_conflict_option(CLI::App& sub, std::string& on_sender_conflict);
 
-/// Registers --rt-priority, --lock-memory and --cpu into `cli.realtime`. Returns nothing; costs
+/// Registers --rt-priority, --lock-memory and --cpu into `cli.realtime`, and --scheduler. Returns nothing; costs
 /// three allocations.
 void add_realtime_options(CLI::App& sub, NodeCli& cli);
 
-/// Applies `cli.realtime` to this process (nothing when none is asked for). Throws
-/// std::invalid_argument (one line) when one is given without --mode realtime, and
+/// Applies `cli.realtime` to this process (nothing when none is asked for), and in lockstep the
+/// --scheduler policy (auto and batch: SCHED_BATCH). Throws std::invalid_argument (one line)
+/// when a real-time option is given without --mode realtime or batch with it, and
 /// sim::RealtimeSetupError when the system refuses it. Costs what apply_realtime_setup costs.
 void apply_realtime_options(const NodeCli& cli);
 
-/// `json` with the run's real-time set-up added as "realtime_setup" (in real-time mode only).
+/// `json` with the process' "scheduler" added, and the run's real-time set-up as
+/// "realtime_setup" (in real-time mode only).
 /// Returns nothing; costs O(1).
 void add_realtime_json(const NodeCli& cli, nlohmann::json& json);
 
