@@ -11,12 +11,17 @@ step counters of the DTOs are consecutive over the whole run (no DTO lost), ever
 ODT 1, after the write the command never moves more than 2 /s × 10 ms per step, and the plant
 finishes its cycle with at most 5 steps' command late (real time in a TCG VM).
 """
+import csv
+import io
+import os
 import struct
+import subprocess
+import sys
 import time
 
 import pytest
 
-from conftest import CYCLE_STEPS, finish, start
+from conftest import CYCLE_STEPS, HHV, SOURCE, finish, start
 
 
 PAGE, MEASUREMENTS = 0x00010000, 0x00020000  # hhv::xcp::AddressMap
@@ -46,8 +51,8 @@ def test_pyxcp_records_and_calibrates_hhv_ecu_during_a_realtime_run(tmp_path, cy
     from pyxcp.types import XcpResponseError
 
     out = tmp_path
-    ecu = start(["ecu", "--bus", "vcan0", "--mode", "realtime", "--idle-timeout-s", "60", "--json"],
-                out, "ecu")
+    ecu = start(["ecu", "--bus", "vcan0", "--mode", "realtime", "--idle-timeout-s", "60", "--json",
+                 "--trace", out / "ecu.log"], out, "ecu")
     time.sleep(0.5)
     app = create_application_from_config({
         "Transport": {"CAN": {"interface": "socketcan", "channel": "vcan0",
@@ -104,3 +109,15 @@ def test_pyxcp_records_and_calibrates_hhv_ecu_during_a_realtime_run(tmp_path, cy
     after = [c for t, c in commands if t > written_at + 0.1]
     moves = [abs(b - a) for a, b in zip(after, after[1:])]
     assert max(moves, default=0.0) <= SLOW_RATE_PER_S * STEP_S + 1e-6
+    # The ECU's own trace, read back by hhv-trace with the A2L: the DAQ lists rebuilt from
+    # pyxcp's commands in it, the values by name, DTO for DTO what pyxcp received.
+    subprocess.run([str(HHV), "a2l", "-o", str(out / "hhv.a2l")], check=True, timeout=60)
+    r = subprocess.run([sys.executable, "-m", "hhv_trace", "--no-progress", "xcp",
+                        str(out / "ecu.log"), "--a2l", str(out / "hhv.a2l")],
+                       capture_output=True, text=True, timeout=300,
+                       env=dict(os.environ, PYTHONPATH=str(SOURCE / "tools")))
+    assert r.returncode == 0, r.stderr
+    rows = list(csv.DictReader(io.StringIO(r.stdout)))
+    assert [int(x["steps"]) for x in rows if x["pid"] == "1"] == steps
+    assert [float(x["motor_displacement_command"]) for x in rows if x["pid"] == "0"] == \
+        pytest.approx([c for _, c in commands], abs=1e-9)

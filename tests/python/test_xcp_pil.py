@@ -9,7 +9,13 @@ one that is refused; reads outside the described objects refused; a DAQ list on 
 counter of the measurement snapshot, whose DTOs must come once per step with no step lost; the
 controller's own frames go on meanwhile.
 """
+import json
+import os
 import struct
+import subprocess
+import sys
+import time
+from pathlib import Path
 
 import pytest
 
@@ -28,15 +34,18 @@ class Master:
         self.port = port
         self.daq = []           # DAQ DTO payloads seen while waiting for answers
         self.commands_seen = 0  # ECU_COMMAND frames seen meanwhile
+        self.log = []           # (time, ID, payload) of every frame both ways, for a trace
 
     def frame(self):
         f = self.port.frame()
         assert f is not None and not isinstance(f, str), f"no frame from the image: {f!r}"
+        self.log.append((time.time(), *f))
         if f[0] == COMMAND:
             self.commands_seen += 1
         return f
 
     def cmd(self, *payload):
+        self.log.append((time.time(), CRO, bytes(payload)))
         self.port.send(slcan_line(CRO, bytes(payload)))
         while True:
             ident, data = self.frame()
@@ -60,8 +69,9 @@ class Master:
         return self.cmd(0xF0, 4, *struct.pack("<f", value))
 
 
-@pytest.mark.parametrize("image", ["realtime"], indirect=True)
-def test_xcp_on_the_image_measures_and_calibrates_live(image):
+def xcp_session(image):
+    """CONNECT, calibration reads and writes (one taken, refusals), a DAQ list on the step
+    counter until DAQ_DTOS DTOs came, DISCONNECT; asserts each answer. Returns the Master."""
     qemu, port = image
     port.send(b"O\r")
     assert port.line() == ""
@@ -94,3 +104,45 @@ def test_xcp_on_the_image_measures_and_calibrates_live(image):
     assert m.commands_seen - commands_before >= DAQ_DTOS - 1  # the loop ran on
     assert m.cmd(0xFD)[1] & 0x40  # DAQ running
     assert m.cmd(0xFE) == bytes([0xFF])  # DISCONNECT (DLC = the answer's length)
+    return m
+
+
+@pytest.mark.parametrize("image", ["realtime"], indirect=True)
+def test_xcp_on_the_image_measures_and_calibrates_live(image):
+    xcp_session(image)
+
+
+SOURCE = Path(__file__).resolve().parents[2]
+HHV = Path(os.environ.get("HHV_BIN", SOURCE / "build" / "bin")) / "hhv"
+
+
+@pytest.mark.parametrize("image", ["realtime"], indirect=True)
+def test_hhv_trace_decodes_the_image_s_daq_with_the_a2l(image, tmp_path):
+    """The session above recorded as a candump log: hhv-trace rebuilds the DAQ list from the
+    commands in it and reads the step counter by its A2L name, DTO for DTO as the master did."""
+    m = xcp_session(image)
+    log = tmp_path / "xcp.log"
+    log.write_text("".join(f"({t:.6f}) can0 {ident:03X}#{bytes(data).hex().upper()}\n"
+                           for t, ident, data in m.log))
+    a2l = tmp_path / "hhv.a2l"
+    subprocess.run([HHV, "a2l", "-o", a2l], check=True, timeout=60)
+    env = dict(os.environ, PYTHONPATH=str(SOURCE / "tools"))
+    run = lambda *args: subprocess.run([sys.executable, "-m", "hhv_trace", "--no-progress", *args],
+                                       capture_output=True, text=True, env=env, timeout=120)
+    r = run("xcp", log, "--a2l", a2l)
+    assert r.returncode == 0, r.stderr
+    header, *rows = [line.split(",") for line in r.stdout.splitlines()]
+    assert header == ["log_time_s", "pid", "steps"]
+    steps = [struct.unpack("<I", d[1:5])[0] for d in m.daq]
+    assert [int(row[2]) for row in rows] == steps and all(row[1] == "0" for row in rows)
+    s = run("summary", log, "--a2l", a2l, "--json")
+    assert s.returncode == 0, s.stderr
+    x = json.loads(s.stdout)["xcp"]
+    assert x["refused"] == {"DOWNLOAD: ERR_OUT_OF_RANGE": 1, "DOWNLOAD: ERR_ACCESS_DENIED": 1,
+                            "UPLOAD: ERR_ACCESS_DENIED": 1}
+    assert x["daq_odts"] == {"0": [{"address": f"0x{MEASUREMENTS + STEPS_OFFSET:08X}", "size": 4}]}
+    assert x["values"]["steps"]["samples"] == len(steps) and x["daq_dtos"] == len(steps)
+    assert json.loads(s.stdout)["frames"]["dlc_errors"] == 0  # XCP packets are not DLC errors
+    raw = run("xcp", log)  # no A2L: the entry by its address
+    assert raw.returncode == 0 and raw.stdout.splitlines()[0] == \
+        f"log_time_s,pid,0x{MEASUREMENTS + STEPS_OFFSET:08X}[4]"

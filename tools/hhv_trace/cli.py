@@ -33,6 +33,8 @@ def _parser() -> argparse.ArgumentParser:
                        "CVT use, states, per-message timing and E2E faults, bus load")
     s.add_argument("log", type=Path)
     s.add_argument("--json", action="store_true", help="print JSON instead of text")
+    s.add_argument("--a2l", type=Path, default=None,
+                   help="A2L (hhv a2l) naming the XCP DAQ values; raw addresses without it")
     p = sub.add_parser("plot", help="PNG figures in the thesis' spirit")
     p.add_argument("log", type=Path)
     p.add_argument("-o", "--output", type=Path, required=True, metavar="DIR", help="folder for the PNGs")
@@ -43,6 +45,12 @@ def _parser() -> argparse.ArgumentParser:
     d.add_argument("-o", "--output", default="-", metavar="CSV", help="output file (default: stdout)")
     d.add_argument("--long", action="store_true",
                    help="long format: one row per signal value (time, message, signal, value, unit)")
+    x = sub.add_parser("xcp", help="XCP DAQ values of the trace as CSV: the master's commands "
+                       "replayed to rebuild the DAQ lists, values named by an A2L")
+    x.add_argument("log", type=Path)
+    x.add_argument("--a2l", type=Path, default=None,
+                   help="A2L (hhv a2l) naming the values; raw addresses without it")
+    x.add_argument("-o", "--output", default="-", metavar="CSV", help="output file (default: stdout)")
     c = sub.add_parser("convert", help="convert between python-can's log formats (by extension)")
     c.add_argument("input", type=Path)
     c.add_argument("output", type=Path)
@@ -81,7 +89,11 @@ def _run(args) -> int:
     if args.command == "summary":
         from hhv_trace.summary import render_text, summarize
 
-        s = summarize(_load(args))
+        from hhv_trace.xcp_daq import load_a2l_measurements
+
+        trace = _load(args)
+        names = load_a2l_measurements(args.a2l) if args.a2l is not None else None
+        s = summarize(trace, names)
         print(json.dumps(_clean(s), indent=2) if args.json else render_text(s))
         return 0
     if args.command == "plot":
@@ -105,6 +117,18 @@ def _run(args) -> int:
             raise TraceError(f"{args.output}: cannot write the CSV ({exc.strerror}); check the folder")
         if args.output != "-":
             print(f"{args.output}: {rows} rows", file=sys.stderr)
+        return 0
+    if args.command == "xcp":
+        from hhv_trace.xcp_daq import load_a2l_measurements, write_csv
+
+        names = load_a2l_measurements(args.a2l) if args.a2l is not None else None
+        trace = _load(args)
+        try:
+            rows = write_csv(trace, names, args.output)
+        except OSError as exc:
+            raise TraceError(f"{args.output}: cannot write the CSV ({exc.strerror}); check the folder")
+        if args.output != "-":
+            print(f"{args.output}: {rows} DAQ rows", file=sys.stderr)
         return 0
     if args.command == "convert":
         from hhv_trace.convert import convert

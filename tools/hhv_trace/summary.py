@@ -228,8 +228,19 @@ def _bus_load(trace: Trace) -> Optional[dict]:
     return out
 
 
-def summarize(trace: Trace) -> dict:
-    """Every figure of the summary as a JSON-ready dict (SI units, shares in 0..1)."""
+def _xcp(trace: Trace, measurements) -> Optional[dict]:
+    """The XCP traffic (commands, refusals, DAQ) when the trace has any (hhv_trace/xcp_daq.py)."""
+    if not trace.xcp_frames or len(trace.xcp_ids) < 2:
+        return None
+    from hhv_trace.xcp_daq import decode_xcp, summarize_xcp
+
+    return summarize_xcp(decode_xcp(trace.xcp_frames, trace.xcp_ids["cro"], trace.xcp_ids["dto"],
+                                    measurements))
+
+
+def summarize(trace: Trace, a2l_measurements=None) -> dict:
+    """Every figure of the summary as a JSON-ready dict (SI units, shares in 0..1); the XCP DAQ
+    values named by `a2l_measurements` (xcp_daq.load_a2l_measurements) when given."""
     distance = _integral(trace, *SPEED)
     fuel = _integral(trace, *FUEL)
     mpg = fuel_economy_mpg(distance, fuel) if distance is not None and fuel is not None else None
@@ -278,6 +289,7 @@ def summarize(trace: Trace) -> dict:
         "missing_signals": missing,
         "messages": _message_stats(trace),
         "bus_load": _bus_load(trace),
+        "xcp": _xcp(trace, a2l_measurements),
     }
 
 
@@ -311,6 +323,24 @@ def _accumulator_lines(a: Optional[dict]) -> list:
         flags = "  ".join(f"{k} {100 * v:.1f} %" for k, v in a["fault_flags"].items() if v)
         lines.append(f"accum flags {100 * a['fault_share']:.1f} % of the time"
                      + (f": {flags}" if flags else " (ECU_ENERGY FltAccum*)"))
+    return lines
+
+
+def _xcp_lines(x: Optional[dict]) -> list:
+    """The XCP section as text lines (none without XCP traffic)."""
+    if not x:
+        return []
+    refused = sum(x["refused"].values())
+    lines = [f"XCP         {sum(x['commands'].values())} commands ({refused} refused), "
+             f"{len(x['daq_odts'])} DAQ ODTs, {x['daq_dtos']} DAQ DTOs"
+             + (f" ({x['unknown_pid_dtos']} of no started list)" if x["unknown_pid_dtos"] else "")
+             + (f", {x['unanswered']} commands unanswered" if x["unanswered"] else "")]
+    if x["refused"]:
+        lines.append("XCP refused " + "  ".join(f"{k} x{v}" for k, v in x["refused"].items()))
+    num = lambda v: str(v) if isinstance(v, int) else f"{v:g}"
+    for name, v in x["values"].items():
+        lines.append(f"XCP DAQ     {name}: {v['samples']} samples, {num(v['first'])} -> "
+                     f"{num(v['last'])} (min {num(v['min'])}, max {num(v['max'])})")
     return lines
 
 
@@ -355,6 +385,7 @@ def render_text(s: dict) -> str:
         lines.append("SENDERS     more than one node sends " + ", ".join(
             f"{n} ({s['messages'][n]['sender_evidence_frames']} frames collide or interleave)"
             for n in s["multiple_senders"]))
+    lines.extend(_xcp_lines(s.get("xcp")))
     lines.append("")
     lines.append(f"{'message':<13}{'id':>6}{'count':>8}{'period':>8}{'jit p50':>9}{'p99':>7}{'max':>7}"
                  f"{'gap':>8}{'crc':>5}{'ctr':>5}{'dlc':>5}{'back':>5}")

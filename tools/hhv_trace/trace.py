@@ -82,6 +82,8 @@ class Trace:
     frames_before_sync: int = 0
     duration_s: float = 0.0
     dbc_path: Optional[Path] = None
+    xcp_ids: Dict[str, int] = field(default_factory=dict)  # "cro"/"dto" → ID, from the DBC
+    xcp_frames: List[tuple] = field(default_factory=list)  # (log time s, ID, payload) of XCP
 
     def get(self, name: str) -> Optional[MessageTrace]:
         """The message's trace if it has at least one accepted sample, else None."""
@@ -114,6 +116,12 @@ def load_trace(path: Path, db, progress: bool = True, dbc_path: Optional[Path] =
                                         period)
         by_key[(m.frame_id, bool(m.is_extended_frame))] = (m, messages[m.name])
     trace = Trace(Path(path), db, messages, dbc_path=dbc_path)
+    # XCP's messages (marked XcpMaxFramesPerCycle in the DBC) carry packets of any length up to
+    # 8: kept raw for xcp_daq.py, never DLC errors.
+    xcp = {m.frame_id for m in db.messages if _attr(m, "XcpMaxFramesPerCycle") is not None}
+    for m in db.messages:
+        if m.frame_id in xcp:
+            trace.xcp_ids["cro" if m.senders and m.senders[0] == "XCP" else "dto"] = m.frame_id
     sync_step: Optional[int] = None
     syncs_seen = 0  # the sender check's clock: PLANT_SYNC frames so far (never goes back)
     last_ts: Optional[float] = None
@@ -143,6 +151,9 @@ def load_trace(path: Path, db, progress: bool = True, dbc_path: Optional[Path] =
         dbc_msg, mt = hit
         mt.frames += 1
         mt.arrival_s.append(ts)
+        if msg.arbitration_id in xcp:
+            trace.xcp_frames.append((ts, msg.arbitration_id, data))
+            continue
         if mt.data_id is not None:
             status = mt.e2e.check(data, mt.data_id)
             if status in ("wrong_dlc", "crc_mismatch"):
