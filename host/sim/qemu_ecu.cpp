@@ -1,0 +1,146 @@
+// Starts QEMU with the ECU image and its UART0 on a unix-socket chardev, waits for it or kills
+// it, and reads back the image's semihosting summary line (docs/pil.md).
+#include "sim/qemu_ecu.hpp"
+
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+#include <thread>
+#include <vector>
+
+extern char** environ;
+
+namespace hhv::sim {
+namespace {
+
+bool on_path(const std::string& program) {
+  if (program.find('/') != std::string::npos) return ::access(program.c_str(), X_OK) == 0;
+  const char* path = std::getenv("PATH");
+  std::stringstream dirs(path != nullptr ? path : "/usr/bin:/bin");
+  for (std::string dir; std::getline(dirs, dir, ':');) {
+    if (::access((dir + "/" + program).c_str(), X_OK) == 0) return true;
+  }
+  return false;
+}
+
+}  // namespace
+
+QemuEcu::QemuEcu(const QemuEcuOptions& options) {
+  if (!std::filesystem::is_regular_file(options.image)) {
+    throw std::runtime_error("the ECU image " + options.image.string() +
+                             " is missing: build it with 'cmake --preset cortex-m4f && cmake "
+                             "--build --preset cortex-m4f', or give --image");
+  }
+  if (!on_path(options.qemu)) {
+    throw std::runtime_error(options.qemu + " is not installed: tools/setup.sh installs it "
+                             "(Debian package qemu-system-arm), or give --qemu");
+  }
+  char tmpl[] = "/tmp/hhv-pil-XXXXXX";
+  if (::mkdtemp(tmpl) == nullptr) {
+    throw std::runtime_error(std::string("cannot make a folder in /tmp: ") + std::strerror(errno));
+  }
+  dir_ = tmpl;
+  socket_path_ = (dir_ / "uart0.sock").string();
+  log_path_ = dir_ / "qemu.log";
+  std::vector<std::string> args = {
+      options.qemu, "-M", "mps2-an386", "-cpu", "cortex-m4", "-nographic", "-monitor", "none",
+      "-chardev", "socket,id=u0,path=" + socket_path_ + ",server=on,wait=off",
+      "-serial", "chardev:u0", "-semihosting-config", "enable=on,target=native",
+      "-kernel", options.image.string()};
+  if (options.realtime) {
+    args.push_back("-append");
+    args.push_back("realtime");
+  }
+  std::vector<char*> argv;
+  for (std::string& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t files;
+  posix_spawn_file_actions_init(&files);
+  posix_spawn_file_actions_addopen(&files, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
+  posix_spawn_file_actions_addopen(&files, STDOUT_FILENO, log_path_.c_str(),
+                                   O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_adddup2(&files, STDOUT_FILENO, STDERR_FILENO);
+  const int err = posix_spawnp(&pid_, options.qemu.c_str(), &files, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&files);
+  if (err != 0) {
+    std::filesystem::remove_all(dir_);
+    throw std::runtime_error("cannot start " + options.qemu + ": " + std::strerror(err));
+  }
+}
+
+QemuEcu::~QemuEcu() {
+  if (pid_ > 0 && exit_status_ == -2) {
+    ::kill(pid_, SIGKILL);
+    ::waitpid(pid_, nullptr, 0);
+  }
+  std::error_code ignored;
+  std::filesystem::remove_all(dir_, ignored);
+}
+
+int QemuEcu::finish(std::chrono::milliseconds timeout) {
+  if (exit_status_ != -2) return exit_status_;
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  int status = 0;
+  for (;;) {
+    const pid_t done = ::waitpid(pid_, &status, WNOHANG);
+    if (done == pid_) {
+      exit_status_ = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+      return exit_status_;
+    }
+    if (std::chrono::steady_clock::now() >= deadline) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  ::kill(pid_, SIGKILL);
+  ::waitpid(pid_, nullptr, 0);
+  exit_status_ = -1;
+  return exit_status_;
+}
+
+std::map<std::string, std::string> QemuEcu::summary() const {
+  std::map<std::string, std::string> fields;
+  std::ifstream in(log_path_);
+  for (std::string line; std::getline(in, line);) {
+    if (line.rfind("hhv ecu:", 0) != 0) continue;
+    std::stringstream words(line.substr(8));
+    for (std::string w; words >> w;) {
+      const auto eq = w.find('=');
+      if (eq != std::string::npos) fields[w.substr(0, eq)] = w.substr(eq + 1);
+    }
+  }
+  return fields;
+}
+
+nlohmann::json QemuEcu::to_json() const {
+  nlohmann::json j = nlohmann::json::object();
+  for (const auto& [key, value] : summary()) {
+    char* end = nullptr;
+    const unsigned long long n = std::strtoull(value.c_str(), &end, 10);
+    if (!value.empty() && end != nullptr && *end == '\0') {
+      j[key] = n;
+    } else {
+      j[key] = value;
+    }
+  }
+  j["exit_status"] = exit_status_;
+  return j;
+}
+
+std::string QemuEcu::last_output_line() const {
+  std::ifstream in(log_path_);
+  std::string last;
+  for (std::string line; std::getline(in, line);) {
+    if (!line.empty()) last = line;
+  }
+  return last;
+}
+
+}  // namespace hhv::sim

@@ -1,0 +1,53 @@
+// The ECU image (hhv_ecu_m4f.elf) running under QEMU mps2-an386 with its UART0 on a unix socket:
+// started, watched and stopped as one RAII object, its semihosting summary line parsed.
+#pragma once
+#include <sys/types.h>
+
+#include <chrono>
+#include <filesystem>
+#include <map>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+namespace hhv::sim {
+
+/// How to start the emulated ECU.
+struct QemuEcuOptions {
+  std::filesystem::path image;            ///< the ECU image (build-m4f/bin/hhv_ecu_m4f.elf)
+  std::string qemu = "qemu-system-arm";   ///< the emulator, found on PATH
+  bool realtime = false;                  ///< -append realtime: steps on its 10 ms SysTick
+};
+
+/// One QEMU process. The constructor starts it (UART0 on `socket_path()`, QEMU's own output
+/// into a log file beside it); the destructor kills it if it still runs and removes the folder.
+/// Throws std::runtime_error (one line) when QEMU or the image is missing or cannot start.
+class QemuEcu {
+ public:
+  explicit QemuEcu(const QemuEcuOptions& options);
+  ~QemuEcu();
+  QemuEcu(const QemuEcu&) = delete;
+  QemuEcu& operator=(const QemuEcu&) = delete;
+
+  /// The unix socket of the image's UART0 (QEMU listens; connect with SlcanBus). Cost: O(1).
+  const std::string& socket_path() const { return socket_path_; }
+  /// Waits up to `timeout` for QEMU to exit (the lockstep image exits at END_OF_CYCLE), then
+  /// kills it. Returns its exit status, or -1 if it had to be killed. Cost: the wait.
+  int finish(std::chrono::milliseconds timeout);
+  /// The image's summary line ("hhv ecu: mode=… steps=… …") as numbers by name, from QEMU's
+  /// output; empty before finish() or if the image printed none. Cost: reads the log.
+  std::map<std::string, std::string> summary() const;
+  /// The summary as JSON (numbers where they are numbers) with the exit status. Cost: summary().
+  nlohmann::json to_json() const;
+  /// The last line QEMU printed (for an error message). Cost: reads the log.
+  std::string last_output_line() const;
+
+ private:
+  std::filesystem::path dir_;
+  std::string socket_path_;
+  std::filesystem::path log_path_;
+  pid_t pid_ = -1;
+  int exit_status_ = -2;  // -2: still running or not waited for
+};
+
+}  // namespace hhv::sim
