@@ -2,7 +2,7 @@
 # Instruction counts per controller step and per α̂m choice (callgrind over hhv_optimiser_cost),
 # and the CI gate that fails when they rise more than 10 % above bench/baseline.json.
 """Usage:
-  bench/instruction_counts.py measure [--modes controller,optimal,thesis]   print the counts
+  bench/instruction_counts.py measure [--modes controller,map,optimal,thesis]  print the counts
   bench/instruction_counts.py gate                                           compare with baseline
   bench/instruction_counts.py refresh                                        rewrite the baseline
 
@@ -22,7 +22,7 @@ import tempfile
 HERE = os.path.dirname(os.path.abspath(__file__))
 BASELINE = os.path.join(HERE, "baseline.json")
 TOLERANCE = 0.10  # fail above baseline × 1.10
-GATED = ("controller", "optimal")  # the gate's modes (thesis is slow and not the ECU's code)
+GATED = ("controller", "map", "optimal")  # the gate's modes (thesis is slow, not the ECU's code)
 
 
 def fail(message):
@@ -76,7 +76,7 @@ def main(argv):
     if len(argv) < 2 or argv[1] not in ("measure", "gate", "refresh"):
         fail("usage: instruction_counts.py measure [--modes a,b] | gate | refresh")
     if argv[1] == "measure":
-        modes = ["controller", "optimal", "thesis"]
+        modes = ["controller", "map", "optimal", "thesis"]
         if len(argv) == 4 and argv[2] == "--modes":
             modes = argv[3].split(",")
         for mode in modes:

@@ -2,7 +2,7 @@
 # Instructions per controller step of the Cortex-M4F image under QEMU -icount shift=0: median,
 # 99th percentile and worst case, over a lockstep run of a whole drive cycle (MCU harness).
 """Usage: bench/mcu_step_cost.py [--cycle FILE] [--seconds N] [--image ELF] [--keep DIR]
-                                [--mode default|accumulator|both]
+                                [--mode default|accumulator|map|both|all]
 
 Writes a controller vector with tests/mcu/make_vector.py's controller_records (10 ms lockstep
 frames + one `step` per 10 ms), runs build-m4f/bin/hhv_vector_runner.elf under
@@ -12,7 +12,9 @@ With --mode accumulator or both (the default), the same cycle again in the accum
 (accumulator_cycle_records: PLANT_ACCUM each step from SOC 0.5, `mode accumulator`), and
 make_vector's accumulator scenario (every branch of the energy management, its faults): groups
 named "accumulator mode, CYCLE: …" and "accumulator mode, scenario: …" (all steps; steps that
-ran the optimiser, whose command the energy management then replaces).
+ran the optimiser, whose command the energy management then replaces). With --mode map or all
+(the default), the same cycle in map mode (`mode map`: the calibration maps, ≤ 2 model
+evaluations a step): groups named "map mode, CYCLE: …".
 """
 import argparse
 import json
@@ -78,8 +80,10 @@ def main():
     p.add_argument("--image", default=os.path.join(SOURCE, "build-m4f", "bin",
                                                    "hhv_vector_runner.elf"))
     p.add_argument("--keep", default=None, help="keep vector and output in this directory")
-    p.add_argument("--mode", choices=("default", "accumulator", "both"), default="both",
-                   help="controller mode(s) to measure (default: both)")
+    p.add_argument("--mode", choices=("default", "accumulator", "map", "both", "all"),
+                   default="all",
+                   help="controller mode(s) to measure; both = default and accumulator, all = "
+                        "the three (default: all)")
     args = p.parse_args()
     if not os.path.isfile(args.image):
         fail(f"{args.image}: no image; run `cmake --build --preset cortex-m4f`")
@@ -94,10 +98,13 @@ def main():
     work = args.keep or tempfile.mkdtemp(prefix="hhv-mcu-cost-")
     os.makedirs(work, exist_ok=True)
     runs = []
-    if args.mode in ("default", "both"):
+    cycle = os.path.splitext(os.path.basename(args.cycle))[0]
+    if args.mode in ("default", "both", "all"):
         runs.append(("", "controller", mv.controller_records(samples, samples[0][0], seconds)))
-    if args.mode in ("accumulator", "both"):
-        cycle = os.path.splitext(os.path.basename(args.cycle))[0]
+    if args.mode in ("map", "all"):
+        runs.append((f"map mode, {cycle}: ", "map",
+                     mv.controller_records(samples, samples[0][0], seconds, mode="map")))
+    if args.mode in ("accumulator", "both", "all"):
         runs.append((f"accumulator mode, {cycle}: ", "accumulator",
                      mv.accumulator_cycle_records(samples, samples[0][0], seconds)))
         runs.append(("accumulator mode, scenario: ", "accumulator-scenario",
@@ -109,7 +116,8 @@ def main():
         out = os.path.join(work, f"{name}.out")
         run_image(args.image, vector, out)
         rows = step_ticks(out)
-        print(json.dumps(summary(prefix + "all steps", [t for t, _ in rows])))
+        print(json.dumps({**summary(prefix + "all steps", [t for t, _ in rows]),
+                          "max_model_evaluations": max(n for _, n in rows)}))
         print(json.dumps(summary(prefix + "steps with a model evaluation",
                                  [t for t, n in rows if n > 0])))
     return 0

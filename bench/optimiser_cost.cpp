@@ -65,8 +65,10 @@ Totals run(const std::vector<Sample>& samples, std::vector<double>* efficiency, 
 }
 
 /// The controller core over the samples: one core_step per sample, every input valid.
-Totals run_controller(const std::vector<Sample>& samples) {
-  const ctl::ControllerCalibration<double> cal{};
+Totals run_controller(const std::vector<Sample>& samples,
+                      ctl::Algorithm algorithm = ctl::Algorithm::optimal) {
+  ctl::ControllerCalibration<double> cal{};
+  cal.algorithm = algorithm;
   const model::BsfcPolynomial<double> bsfc = model::scaled_bsfc_polynomial(cal.model);
   ctl::CoreState<double> st{};
   ctl::Outputs<double> out{};
@@ -118,8 +120,8 @@ int main(int argc, char** argv) {
       "counted. Mode `compare` checks that the optimiser's Η ≥ the thesis' on every sample."};
   std::string mode = "optimal";
   std::vector<std::string> cycles{"../shared/cycles/nycccol.txt", "../shared/cycles/hwycol.txt"};
-  app.add_option("mode", mode, "thesis | optimal | controller | compare")
-      ->check(CLI::IsMember({"thesis", "optimal", "controller", "compare"}));
+  app.add_option("mode", mode, "thesis | optimal | controller | map | compare")
+      ->check(CLI::IsMember({"thesis", "optimal", "controller", "map", "compare"}));
   app.add_option("--cycle", cycles, "EPA files or built-in names (default: NYCC and HWFET from ../shared/cycles)");
   CLI11_PARSE(app, argc, argv);
   std::vector<Sample> samples;
@@ -140,6 +142,8 @@ int main(int argc, char** argv) {
     print("optimal", samples.size(), run(samples, nullptr, optimal));
   } else if (mode == "controller") {
     print("controller", samples.size(), run_controller(samples));
+  } else if (mode == "map") {
+    print("map", samples.size(), run_controller(samples, ctl::Algorithm::map));
   } else {
     std::vector<double> eta_thesis, eta_optimal;
     const Totals th = run(samples, &eta_thesis, thesis);

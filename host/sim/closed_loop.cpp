@@ -37,7 +37,9 @@ double process_cpu_s() {
 }
 
 control::Algorithm algorithm_of(ControllerMode mode) {
-  return mode == ControllerMode::thesis ? control::Algorithm::thesis : control::Algorithm::optimal;
+  if (mode == ControllerMode::thesis) return control::Algorithm::thesis;
+  if (mode == ControllerMode::map) return control::Algorithm::map;
+  return control::Algorithm::optimal;
 }
 
 // The in-process controller, if there is one: on buses.ecu, at the plant's simulation time
@@ -104,6 +106,7 @@ const char* to_string(ControllerMode mode) {
     case ControllerMode::optimal: return "optimal";
     case ControllerMode::thesis: return "thesis";
     case ControllerMode::off: return "off";
+    case ControllerMode::map: return "map";
   }
   return "?";
 }

@@ -21,7 +21,7 @@
 namespace hhv::sim {
 
 /// Which controller runs on the ECU side.
-enum class ControllerMode { optimal, thesis, off };
+enum class ControllerMode { optimal, thesis, off, map };
 
 const char* to_string(ControllerMode mode);
 

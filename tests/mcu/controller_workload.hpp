@@ -175,10 +175,12 @@ class ControllerWorkload {
     return true;
   }
 
-  /// The default calibration, with the accumulator mode on for ControllerMode::accumulator.
+  /// The default calibration, with the accumulator mode on for ControllerMode::accumulator and
+  /// Algorithm::map for ControllerMode::map.
   static hhv::control::ControllerCalibration<Real> calibration_for(ControllerMode mode) noexcept {
     hhv::control::ControllerCalibration<Real> cal{};
     cal.accumulator.enabled = mode == ControllerMode::accumulator;
+    if (mode == ControllerMode::map) cal.algorithm = hhv::control::Algorithm::map;
     return cal;
   }
 

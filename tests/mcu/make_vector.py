@@ -188,10 +188,12 @@ def lockstep_records(db, start_s, n_steps, profile, order=LOCKSTEP_ORDER, drop=N
     return records
 
 
-def controller_records(samples, start_s, seconds, wheel_dropout_s=None, corrupt_at_s=None):
+def controller_records(samples, start_s, seconds, wheel_dropout_s=None, corrupt_at_s=None,
+                       mode=None):
     """Frame and step records of a lockstep run over `seconds` of the schedule from `start_s`:
     each 10 ms step sends PLANT_SYNC, PLANT_WHEEL, PLANT_DEMAND, PLANT_ENGINE, PLANT_CVT
     (cantools + can_dbc/hhv.dbc, E2E-protected by hhv_trace.synth), then a `step`.
+    `mode` ("map"): the first record is that `mode` line (the controller's map mode).
     `wheel_dropout_s` = (from, to): PLANT_WHEEL is not sent then (a timeout fault);
     `corrupt_at_s`: that step's PLANT_DEMAND has its CRC byte flipped (a CRC fault)."""
     db = load_dbc()
@@ -210,7 +212,8 @@ def controller_records(samples, start_s, seconds, wheel_dropout_s=None, corrupt_
     def corrupt(name, t):
         return name == "PLANT_DEMAND" and corrupt_at_s is not None and abs(t - corrupt_at_s) < 5e-3
 
-    return lockstep_records(db, start_s, n_steps, profile, drop=drop, corrupt=corrupt)
+    records = [("mode", mode)] if mode else []
+    return records + lockstep_records(db, start_s, n_steps, profile, drop=drop, corrupt=corrupt)
 
 
 # --- The accumulator mode (docs/accumulator.md, docs/mcu.md "The accumulator-mode vector") ---
@@ -509,6 +512,8 @@ def main(argv=None):
     parser.add_argument("--accumulator", action="store_true",
                         help="with --controller: the accumulator mode (PLANT_ACCUM, SOC 0.5 at "
                              "the start); alone: the accumulator scenario of the MCU tests")
+    parser.add_argument("--map", action="store_true",
+                        help="with --controller: the controller's map mode (`mode map`)")
     parser.add_argument("--no-hard-points", action="store_true", help="omit the hard points")
     parser.add_argument("-o", "--output", default="-", help="output file (default stdout)")
     args = parser.parse_args(argv)
@@ -532,7 +537,8 @@ def main(argv=None):
                 if args.accumulator:
                     records = accumulator_cycle_records(samples, start_s, seconds)
                 else:
-                    records = controller_records(samples, start_s, seconds)
+                    records = controller_records(samples, start_s, seconds,
+                                                 mode="map" if args.map else None)
                 args.no_hard_points = True
             elif args.optimise:
                 records = cycle_points(samples, args.every)
@@ -548,7 +554,7 @@ def main(argv=None):
     if args.accumulator and not args.controller:
         comment = "accumulator scenario (make_vector.ACCUMULATOR_SCENARIO) from SOC 0"
     elif args.controller:
-        mode = ", accumulator mode" if args.accumulator else ""
+        mode = ", accumulator mode" if args.accumulator else ", map mode" if args.map else ""
         comment = f"controller run{mode}: cycle {args.cycle}, window {args.controller} s"
     elif args.cycle:
         comment = f"cycle {args.cycle}, every {args.every} s, alphas {alphas}"

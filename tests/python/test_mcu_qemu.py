@@ -323,6 +323,39 @@ def test_controller_on_mcu_matches_host_over_a_recorded_run(tmp_path):
     assert "dropped_tx=0" in mcu.stdout.splitlines()[-1]
 
 
+def test_map_mode_on_mcu_matches_host_over_a_recorded_run(tmp_path):
+    """The same 60 s of the HWFET as above (dropout and bad CRC included) with `mode map`: the
+    controller reads the calibration maps (Algorithm::map); MCU, host float and host double
+    command alike, and no step spends more than 2 model evaluations."""
+    need_image()
+    need_host()
+    if not HWFET.exists():
+        pytest.skip(f"{HWFET} is absent: the controller run needs ../shared/cycles/hwycol.txt")
+    pytest.importorskip("hhv_trace.synth", reason="hhv_trace is installed by tools/setup.sh")
+    records = make_vector.controller_records(make_vector.read_epa_cycle(HWFET), 0.0, 60.0,
+                                             wheel_dropout_s=(30.0, 30.2), corrupt_at_s=40.0,
+                                             mode="map")
+    write(tmp_path / "map.txt", records)
+    mcu = run_mcu(tmp_path, "map.txt")
+    assert mcu.returncode == 0, mcu.stderr
+    outputs = {"mcu": mcu.stdout}
+    for name, runner in (("float", HOST_FLOAT), ("double", HOST_DOUBLE)):
+        run = run_host(runner, tmp_path / "map.txt")
+        assert run.returncode == 0, run.stderr
+        outputs[name] = run.stdout
+    for name, text in outputs.items():
+        assert text.splitlines()[1] == "# mode map", f"{name}: the mode line was not taken"
+    runs = {name: parse_output(text) for name, text in outputs.items()}
+    compare_controller_runs(runs["float"], runs["mcu"], "MCU vs host float")
+    compare_controller_runs(runs["double"], runs["float"], "host float vs host double")
+    steps = [r for r in runs["mcu"] if r["kind"] == "step"]
+    assert len(steps) == 6000
+    assert max(r["evaluations"] for r in steps) <= 2
+    assert any(r["evaluations"] == 2 for r in steps), "the map's candidate is checked somewhere"
+    assert {"STANDBY", "ACTIVE", "DEGRADED"} <= {r["state"] for r in steps}
+    assert "dropped_tx=0" in mcu.stdout.splitlines()[-1]
+
+
 def calibration_lines(text):
     """The `# calibration GROUP name=value …` lines of a `mode accumulator` run: name -> value
     (hex floats as floats, integers as ints)."""

@@ -30,8 +30,8 @@ Command add_ecu_command(CLI::App& app) {
   CLI::App* sub = app.add_subcommand(
       "ecu", "HIL: the controller alone on a SocketCAN bus (answers `hhv plant`)");
   add_socketcan_bus_option(*sub, opt->bus);
-  sub->add_option("--controller", opt->controller, "optimal or thesis")
-      ->check(CLI::IsMember({"optimal", "thesis"}))
+  sub->add_option("--controller", opt->controller, "optimal, thesis or map (calibration maps)")
+      ->check(CLI::IsMember({"optimal", "thesis", "map"}))
       ->capture_default_str();
   add_mode_option(*sub, opt->mode,
                   "lockstep: step on each PLANT_SYNC; realtime: step on its own 10 ms clock");
@@ -53,6 +53,7 @@ Command add_ecu_command(CLI::App& app) {
             sim::EcuNodeOptions options;
             options.mode = parse_mode(opt->mode);
             options.algorithm = opt->controller == "thesis" ? control::Algorithm::thesis
+                                : opt->controller == "map"  ? control::Algorithm::map
                                                             : control::Algorithm::optimal;
             options.idle_timeout_s = opt->idle_timeout_s;
             options.trace_path = opt->trace;

@@ -35,8 +35,9 @@ Command add_run_command(CLI::App& app) {
                   "lockstep: each step waits for the controller's command (deterministic, as fast "
                   "as possible); realtime: paced to the wall clock");
   sub->add_option("--controller", opt->controller,
-                  "optimal (bounded search), thesis (Appendix C) or off (conventional vehicle)")
-      ->check(CLI::IsMember({"optimal", "thesis", "off"}))
+                  "optimal (bounded search), thesis (Appendix C), map (the calibration maps of "
+                  "`hhv maps`, <= 2 model evaluations a step) or off (conventional vehicle)")
+      ->check(CLI::IsMember({"optimal", "thesis", "map", "off"}))
       ->capture_default_str();
   add_plant_side_outputs(*sub, *opt,
                          {"Write every frame on the bus to this candump log (.log)",

@@ -18,5 +18,6 @@ Command add_run_command(CLI::App& app);
 Command add_plant_command(CLI::App& app);
 Command add_ecu_command(CLI::App& app);
 Command add_a2l_command(CLI::App& app);
+Command add_maps_command(CLI::App& app);
 
 }  // namespace hhv::app

@@ -24,6 +24,7 @@ inline sim::RunMode parse_mode(const std::string& name) {
 inline sim::ControllerMode parse_controller(const std::string& name) {
   if (name == "thesis") return sim::ControllerMode::thesis;
   if (name == "off") return sim::ControllerMode::off;
+  if (name == "map") return sim::ControllerMode::map;
   return sim::ControllerMode::optimal;
 }
 

@@ -11,7 +11,7 @@ int main(int argc, char** argv) {
   std::vector<hhv::app::Command> commands{
       hhv::app::add_reference_command(app), hhv::app::add_run_command(app),
       hhv::app::add_plant_command(app), hhv::app::add_ecu_command(app),
-      hhv::app::add_a2l_command(app)};
+      hhv::app::add_a2l_command(app), hhv::app::add_maps_command(app)};
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -17,13 +17,15 @@ namespace hhv::control {
 enum class Algorithm : std::uint8_t {
   optimal = 0,  ///< hhv::model::optimise_at_wheel: bounded grid + golden search (≈ 26 evaluations)
   thesis = 1,   ///< hhv::model::thesis_choice_at_wheel: Appendix C, 11 fzero runs (for comparison)
+  map = 2,      ///< map_chooser.hpp: the offline calibration maps, checked (≤ 2 evaluations)
 };
 
-/// Name of an algorithm ("optimal", "thesis"). Returns a static string. Cost: one switch.
+/// Name of an algorithm ("optimal", "thesis", "map"). Returns a static string. Cost: one switch.
 constexpr const char* to_string(Algorithm algorithm) noexcept {
   switch (algorithm) {
     case Algorithm::optimal: return "optimal";
     case Algorithm::thesis: return "thesis";
+    case Algorithm::map: return "map";
   }
   return "?";
 }
@@ -90,7 +92,8 @@ struct ControllerCalibration {
   hhv::model::Calibration<Real> model{};
   /// Fixed control step (s); the rate limits integrate over it. Must be > 0. Default 10 ms.
   Real step_period_s = Real(0.01);
-  /// Which choice of α̂m runs each step. Default: the project's optimiser.
+  /// Which choice of α̂m runs each step. Default: the project's optimiser. Algorithm::map reads
+  /// the maps generated offline (`hhv maps`) for the default model calibration.
   Algorithm algorithm = Algorithm::optimal;
   /// Settings of optimise_at_wheel (1 + 8 + 16 + 2 = 27 evaluations by default).
   hhv::model::OptimiserSettings optimiser{};
@@ -140,7 +143,10 @@ const char* invalid_calibration_field(const ControllerCalibration<Real>& cal) no
   auto positive = [](Real x) { return std::isfinite(x) && x > Real(0); };
   auto non_negative = [](Real x) { return std::isfinite(x) && x >= Real(0); };
   if (!positive(cal.step_period_s)) return "step_period_s";
-  if (cal.algorithm != Algorithm::optimal && cal.algorithm != Algorithm::thesis) return "algorithm";
+  if (cal.algorithm != Algorithm::optimal && cal.algorithm != Algorithm::thesis &&
+      cal.algorithm != Algorithm::map) {
+    return "algorithm";
+  }
   if (cal.optimiser.coarse_points < 1 || cal.optimiser.coarse_points > 1000) {
     return "optimiser.coarse_points";
   }

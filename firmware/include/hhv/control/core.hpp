@@ -6,7 +6,9 @@
 #include "hhv/control/calibration.hpp"
 #include "hhv/control/command_shaper.hpp"
 #include "hhv/control/energy_management.hpp"
+#include "hhv/control/generated/alpha_map.hpp"
 #include "hhv/control/grow_only.hpp"
+#include "hhv/control/map_chooser.hpp"
 #include "hhv/control/signals.hpp"
 #include "hhv/control/supervisor.hpp"
 #include "hhv/model/model.hpp"
@@ -180,13 +182,15 @@ void predict(const ControllerCalibration<Real>& cal, const hhv::model::BsfcPolyn
 ///     PLANT_ACCUM recovered, the ECMS decision, whose signed α̂m is the shaper's target;
 ///     ACTIVE while it drives, regenerates or stops the engine. The power split's optimiser
 ///     does not run in this mode.
-///  3. Optimiser (power-split mode): optimiser_stage() when gating passes.
+///  3. Optimiser (power-split mode): optimiser_stage() when gating passes; with Algorithm::map
+///     map_stage() (map_chooser.hpp) on the generated maps instead, and map_predict().
 ///  4. Shaper (command_shaper.hpp): hysteresis, deadband, rate limit (shape_command), or the
 ///     signed rate limit of the accumulator mode (shape_signed_command); then the predictions
 ///     at the commanded α̂m and at α̂m = 0, and ACTIVE/STANDBY from the command.
 /// Writes every field of `out`. Cost: in the power-split mode one optimiser_stage() plus at
 /// most one evaluation for the prediction when gating passes (27 + 1 by default), none in
-/// INIT, DEGRADED or when gated off; in the accumulator mode one energy_management_step()
+/// INIT, DEGRADED or when gated off (with Algorithm::map at most 2 in all, the prediction
+/// included); in the accumulator mode one energy_management_step()
 /// when it may act (≤ 22 BSFC evaluations) and no model evaluation of the power split.
 template <typename Real>
 void core_step(const ControllerCalibration<Real>& cal, const hhv::model::BsfcPolynomial<Real>& bsfc,
@@ -260,6 +264,22 @@ void core_step(const ControllerCalibration<Real>& cal, const hhv::model::BsfcPol
   out.energy = EnergyDecision<Real>{};
   ShaperRequest<Real> request{};
   request.ramp_to_zero = ramping;
+  if (cal.algorithm == Algorithm::map) {
+    // 3. The maps (map_chooser.hpp), when gating passes; ≤ 2 evaluations with the prediction.
+    const bool ran_map = !ramping && out.inactive_reason == InactiveReason::none;
+    const MapChoice<Real> map_choice =
+        ran_map ? map_stage(cal, bsfc, generated::kAlphaMap, in, request, out) : MapChoice<Real>{};
+    // 4. Shaper, as below.
+    out.motor_displacement_command = shape_command(cal, st.shaper, request);
+    out.target_motor_displacement = st.shaper.target;
+    if (ramping) return;
+    if (ran_map && out.inactive_reason == InactiveReason::none && !st.shaper.engaged) {
+      out.inactive_reason = InactiveReason::no_gain;
+    }
+    if (ran_map) map_predict(cal, bsfc, in, map_choice, out);
+    out.state = state_after_command(st.supervisor, out.motor_displacement_command);
+    return;
+  }
   // 3. Optimiser, when gating passes (the choice built in place: no copy of it).
   const bool ran = !ramping && out.inactive_reason == InactiveReason::none;
   const hhv::model::Choice<Real> choice =
