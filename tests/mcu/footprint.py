@@ -12,6 +12,7 @@ SECTIONS = (".vectors", ".text", ".ARM.exidx", ".init_array", ".stack", ".data",
 
 # (component, test on the demangled symbol name); the first match wins.
 COMPONENTS = (
+    ("hhv::control::generated (map mode's tables)", lambda n: "hhv::control::generated::" in n),
     ("hhv::control (controller)", lambda n: "hhv::control::" in n or "ControllerWorkload" in n),
     ("hhv::model (float)", lambda n: "hhv::model::" in n),
     ("hhv::can (codec, E2E)", lambda n: "hhv::can::" in n),
@@ -54,7 +55,8 @@ def main(argv):
                              text=True, check=True).stdout
     for line in listing.splitlines():
         fields = line.split(None, 3)
-        if len(fields) < 4 or fields[2] not in "tTwWrR" or fields[0] in seen:
+        # t/T code, r/R constants, w/W weak code, V weak objects (inline constexpr tables).
+        if len(fields) < 4 or fields[2] not in "tTwWrRV" or fields[0] in seen:
             continue
         seen.add(fields[0])  # aliases (__aeabi_dadd = __adddf3) share an address
         name = fields[3]
