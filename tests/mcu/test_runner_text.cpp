@@ -1,6 +1,6 @@
 // Host unit tests of the vector runner's text layer: hex-float printing against glibc's
 // printf("%a"), number parsing against strtod, CAN frame text, the record and mode parser, and
-// the controller workload's lines in the default and the accumulator mode.
+// the controller workload's lines in the default and the accumulator mode (and `mode map`).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -179,6 +179,9 @@ TEST(VectorRecord, ParsesTheModeLineAndLeavesTheModeAloneOnErrors) {
   ControllerMode mode = ControllerMode::standard;
   EXPECT_EQ(hhv::mcu::parse_line(" mode\taccumulator \r", r, mode), LineStatus::mode);
   EXPECT_EQ(mode, ControllerMode::accumulator);
+  EXPECT_EQ(hhv::mcu::parse_line("mode map", r, mode), LineStatus::mode);
+  EXPECT_EQ(mode, ControllerMode::map);
+  EXPECT_EQ(hhv::mcu::parse_line("mode maps", r, mode), LineStatus::bad_mode);
   EXPECT_EQ(hhv::mcu::parse_line("mode default", r, mode), LineStatus::mode);
   EXPECT_EQ(mode, ControllerMode::standard);
   mode = ControllerMode::accumulator;
@@ -194,6 +197,7 @@ TEST(VectorRecord, ParsesTheModeLineAndLeavesTheModeAloneOnErrors) {
   EXPECT_EQ(hhv::mcu::parse_line("mode default", r), LineStatus::mode);
   EXPECT_STREQ(hhv::mcu::to_string(ControllerMode::accumulator), "accumulator");
   EXPECT_STREQ(hhv::mcu::to_string(ControllerMode::standard), "default");
+  EXPECT_STREQ(hhv::mcu::to_string(ControllerMode::map), "map");
   EXPECT_NE(std::string(hhv::mcu::describe(LineStatus::bad_mode)).find("'mode accumulator'"),
             std::string::npos);
 }
