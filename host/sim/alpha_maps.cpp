@@ -339,7 +339,9 @@ AlphaMaps generate_alpha_maps(const Calibration<double>& cal, const AlphaMapOpti
     const auto [w_lo, w_hi] = speed_band(cal, g);
     for (int k = 0; k <= 6; ++k) t.speed_rad_s.push_back(static_cast<float>(w_lo + (w_hi - w_lo) * k / 6));
     const double t_top = torque_top(cal, g);
-    for (double x = 1.0; x < t_top; x *= 2.0) t.torque_Nm.push_back(static_cast<float>(x));
+    for (double x = 1.0; x < t_top; x *= options.torque_ratio) {
+      t.torque_Nm.push_back(static_cast<float>(x));
+    }
     t.torque_Nm.push_back(static_cast<float>(t_top));
     for (int round = 0;; ++round) {
       fill_table(cal, bsfc, g, options, t);

@@ -21,6 +21,9 @@ struct AlphaMapOptions {
   int check_points_per_cell = 5;  ///< check points per cell and axis (interior, evenly spread)
   int fallback_samples = 5;       ///< fallback feasibility samples per cell and axis (edges in)
   int max_refinements = 12;       ///< rounds of splitting the cells that miss
+  /// Ratio of the first torque breakpoints (1, r, r², … N·m): √2 resolves ψ ∝ 1/Tw (Eq. 2.39)
+  /// where it varies fastest and leaves no cell too coarse for its check points.
+  double torque_ratio = 1.4142135623730951;
   std::size_t max_breakpoints = 64;  ///< per axis and gear
 };
 

@@ -138,6 +138,37 @@ TEST(AlphaMap, WithinAHundredthOfAPointOnEce15AndRandomTraces) {
   EXPECT_GT(total_active, 500) << "the traces should engage the CVT often";
 }
 
+TEST(AlphaMap, WithinAHundredthOfAPointAtRandomPointsOfEveryGearsDomain) {
+  // 50,000 points per gear, uniform in wheel speed and in log torque over the map's axes.
+  const model::Calibration<double> cal{};
+  const model::BsfcPolynomial<double> bsfc = model::scaled_bsfc_polynomial(cal);
+  std::mt19937 rng(7);
+  int active = 0;
+  for (int g = 1; g <= ctl::kMapGears; ++g) {
+    const ctl::GearMap& m = ctl::generated::kAlphaMap.gears[g - 1];
+    std::uniform_real_distribution<double> w(m.speed_rad_s[0], m.speed_rad_s[m.speed_count - 1]);
+    std::uniform_real_distribution<double> log_t(0.0, std::log(m.torque_Nm[m.torque_count - 1]));
+    int misses = 0;
+    double worst = 0.0;
+    for (int k = 0; k < 50000; ++k) {
+      const double speed = w(rng), torque = std::exp(log_t(rng));
+      const sim::MapComparison c =
+          sim::compare_with_online(cal, bsfc, ctl::generated::kAlphaMap, g, speed, torque);
+      active += c.online_alpha > 0.0;
+      worst = std::max(worst, c.shortfall());
+      if (c.shortfall() > kRequired && ++misses <= 5) {
+        ADD_FAILURE() << "gear " << g << ", w = " << speed << ", T = " << torque
+                      << ": online alpha " << c.online_alpha << ", map alpha " << c.map_alpha
+                      << ", shortfall " << c.shortfall();
+      }
+    }
+    std::printf("[ map      ] gear %d: 50000 random points, worst shortfall %.3g, %d above %.0e\n",
+                g, worst, misses, kRequired);
+    EXPECT_EQ(misses, 0) << "gear " << g;
+  }
+  EXPECT_GT(active, 10000) << "the points should engage the CVT often";
+}
+
 /// Inputs at a wheel operating point, every input valid.
 template <typename Real>
 ctl::Inputs<Real> inputs_at(double v, double a) {
