@@ -177,6 +177,7 @@ def model(db) -> tuple[list[Msg], dict]:
         role_names = db.dbc.attribute_definitions["E2ESignal"].choices
     msgs = []
     xcp = []
+    diag = []
     data_ids = {}
     for m in sorted(db.messages, key=lambda m: m.frame_id):
         if m.is_extended_frame or m.frame_id > 0x7FF:
@@ -187,6 +188,13 @@ def model(db) -> tuple[list[Msg], dict]:
             raise DbcContractError(f"{m.name}: needs exactly one sender among {nodes}")
         if not m.cycle_time:
             raise DbcContractError(f"{m.name}: no GenMsgCycleTime")
+        diag_frames = int(attribute(m, "DiagMaxFramesPerCycle", 0) or 0)
+        if diag_frames:  # UDS over ISO-TP: raw frames, no codec, no E2E (docs/uds.md)
+            if attribute(m, "E2EDataId") is not None:
+                raise DbcContractError(f"{m.name}: a UDS message carries no E2EDataId")
+            diag.append(XcpMsg(m.name, camel(m.name), m.frame_id, int(m.cycle_time), diag_frames,
+                               m.senders[0], " ".join((m.comment or "").split())))
+            continue
         frames = int(attribute(m, "XcpMaxFramesPerCycle", 0) or 0)
         if frames:  # XCP on CAN: raw packets, no codec, no E2E (docs/xcp.md)
             if attribute(m, "E2EDataId") is not None:
@@ -284,7 +292,10 @@ def model(db) -> tuple[list[Msg], dict]:
     if xcp and (min(x.frame_id for x in xcp) <= max((x.frame_id for x in msgs), default=-1)):
         raise DbcContractError("the XCP messages must have higher IDs (lower priority) than every "
                                "control message")
-    bus = {"bitrate": int(bitrate), "nodes": nodes, "xcp": xcp}
+    if diag and (min(x.frame_id for x in diag) <= max((x.frame_id for x in msgs), default=-1)):
+        raise DbcContractError("the UDS messages must have higher IDs (lower priority) than every "
+                               "control message")
+    bus = {"bitrate": int(bitrate), "nodes": nodes, "xcp": xcp, "diag": diag}
     return msgs, bus
 
 
@@ -473,6 +484,17 @@ def emit(msgs: list[Msg], bus: dict, dbc_name: str) -> str:
         for x in bus["xcp"]:
             w(f"inline constexpr std::uint8_t k{x.struct}FramesPerCycle = {x.frames_per_cycle};")
         w("}  // namespace xcp_ids")
+        w("")
+    if bus.get("diag"):
+        w("/// The UDS-on-CAN identifiers (ISO 14229-1 over ISO 15765-2 frames, no codec, no E2E;")
+        w("/// docs/uds.md), and the most frames each may carry per GenMsgCycleTime (BA_")
+        w("/// \"DiagMaxFramesPerCycle\", the bus-load budget).")
+        w("namespace uds_ids {")
+        for x in bus["diag"]:
+            w(f"inline constexpr std::uint32_t k{x.struct} = 0x{x.frame_id:03X};  ///< {x.name}, from {x.sender}")
+        for x in bus["diag"]:
+            w(f"inline constexpr std::uint8_t k{x.struct}FramesPerCycle = {x.frames_per_cycle};")
+        w("}  // namespace uds_ids")
         w("")
     w("/// The E2E data IDs of all messages (DBC BA_ \"E2EDataId\"), the CRC's hidden prefix.")
     w("namespace data_ids {")

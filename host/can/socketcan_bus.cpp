@@ -132,7 +132,9 @@ SocketCanBus::SocketCanBus(const std::string& interface, const SocketCanOptions&
       filters.push_back(can_filter{info.id, CAN_SFF_MASK | CAN_EFF_FLAG | CAN_RTR_FLAG});
     }
     // The DBC's XCP frames have IDs but no codec (docs/xcp.md): the ECU's slave listens to them.
-    for (const std::uint32_t id : {xcp_ids::kXcpCro, xcp_ids::kXcpDto}) {
+    // So do the UDS frames (docs/uds.md): the ECU's diagnostic server takes the requests.
+    for (const std::uint32_t id : {xcp_ids::kXcpCro, xcp_ids::kXcpDto, uds_ids::kUdsFuncReq,
+                                   uds_ids::kUdsPhysReq, uds_ids::kUdsPhysRsp}) {
       filters.push_back(can_filter{id, CAN_SFF_MASK | CAN_EFF_FLAG | CAN_RTR_FLAG});
     }
     if (::setsockopt(socket_fd_, SOL_CAN_RAW, CAN_RAW_FILTER, filters.data(),

@@ -11,7 +11,7 @@ namespace hhv::can {
 
 /// How a SocketCanBus is opened.
 struct SocketCanOptions {
-  /// Receive only the DBC's identifiers (hhv::can::kMessages and the XCP IDs) — kernel
+  /// Receive only the DBC's identifiers (hhv::can::kMessages, the XCP and UDS IDs) — kernel
   /// CAN_RAW_FILTER.
   bool filter_dbc_ids = true;
   /// Receive error frames (CAN_RAW_ERR_FILTER = CAN_ERR_MASK); they are reported and counted.

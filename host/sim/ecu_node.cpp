@@ -2,19 +2,23 @@
 // transmit hook, and the per-run tallies of its state and faults.
 #include "sim/ecu_node.hpp"
 
+#include "hhv/uds/controller_diag.hpp"
 #include "plant/cvt_limits.hpp"
 
 namespace hhv::sim {
 namespace {
 constexpr xcp::CanIds kXcpIds{can::xcp_ids::kXcpCro, can::xcp_ids::kXcpDto};
 constexpr std::uint64_t kXcpBudgetPeriodUs = 10000;  // one command per 10 ms when not stepping
+constexpr uds::CanIds kUdsIds = uds::dbc_ids();
 }  // namespace
 
 EcuNode::EcuNode(const control::ControllerCalibration<double>& calibration, can::Bus& bus)
     : bus_(bus),
       controller_(calibration, control::PlatformHooks{this, &EcuNode::transmit}),
       xcp_memory_(controller_),
-      xcp_budget_us_(can::monotonic_us()) {}
+      xcp_budget_us_(can::monotonic_us()) {
+  uds::start_operation_cycle(dtc_memory_);  // power-on: the first operation cycle
+}
 
 bool EcuNode::transmit(void* user, const can::Frame& frame) {
   auto* node = static_cast<EcuNode*>(user);
@@ -38,6 +42,7 @@ void EcuNode::on_frame(const can::ReceivedFrame& received, std::uint64_t now_us)
     poll_xcp(can::monotonic_us());
     return;
   }
+  if (uds::receive(uds_, kUdsIds, received.frame)) return;  // served after the next step
   controller_.on_frame(received.frame, now_us);
 }
 
@@ -58,6 +63,11 @@ void EcuNode::step(std::uint64_t now_us) {
   xcp::end_step(xcp_, kXcpIds, &EcuNode::transmit, this);
   xcp_budget_us_ = can::monotonic_us();
   xcp::service(xcp_, xcp_memory_.memory(), kXcpIds, &EcuNode::transmit, this);
+  // UDS last: the step's DTC tests, then at most one request served and one frame sent.
+  uds::record(uds_, dtc_memory_, uds::sample_of(controller_));
+  const uds::StepOutcome outcome = uds::end_step(uds_, kUdsIds, dtc_memory_,
+                                                 uds::ecu_data_of(controller_), now_us,
+                                                 &EcuNode::transmit, this);
   flush();
   const auto& out = controller_.outputs();
   ++report_.steps;
@@ -72,11 +82,21 @@ void EcuNode::step(std::uint64_t now_us) {
     timeouts += input.timeouts;
   };
   for (const auto& input : c.input) add(input);  // PLANT_ACCUM's too (zero unless accumulator mode)
-  report_.e2e_errors = e2e;
-  report_.range_errors = range;
-  report_.timeouts = timeouts;
-  report_.degraded_entries = c.degraded_entries;
-  report_.transmit_failures = c.transmit_failures + flush_failures_;
+  report_.e2e_errors = before_resets_.e2e_errors + e2e;
+  report_.range_errors = before_resets_.range_errors + range;
+  report_.timeouts = before_resets_.timeouts + timeouts;
+  report_.degraded_entries = before_resets_.degraded_entries + c.degraded_entries;
+  report_.transmit_failures = before_resets_.transmit_failures + c.transmit_failures + flush_failures_;
+  if (outcome == uds::StepOutcome::reset) {
+    // ECUReset (docs/uds.md): the controller restarts in INIT, its counters from 0; the run's
+    // tallies keep what it had counted. The DTC memory and the XCP slave stay.
+    before_resets_ = report_;
+    before_resets_.transmit_failures -= flush_failures_;
+    controller_.restart();
+    uds::reset_ecu(uds_, dtc_memory_);
+    xcp_memory_.refresh();
+    ++report_.ecu_resets;
+  }
 }
 
 control::ControllerCalibration<double> ecu_calibration(control::Algorithm algorithm,

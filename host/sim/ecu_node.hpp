@@ -6,6 +6,8 @@
 
 #include "can/bus.hpp"
 #include "hhv/control/controller.hpp"
+#include "hhv/uds/can_endpoint.hpp"
+#include "hhv/uds/dtc.hpp"
 #include "hhv/xcp/can_endpoint.hpp"
 #include "hhv/xcp/controller_memory.hpp"
 
@@ -22,11 +24,15 @@ struct EcuReport {
   std::uint64_t degraded_entries = 0;        ///< transitions into DEGRADED
   std::uint64_t error_frames = 0;            ///< CAN error frames seen on the bus
   std::uint64_t transmit_failures = 0;       ///< frames the bus did not take
+  std::uint64_t ecu_resets = 0;              ///< UDS ECUResets performed (controller restarts)
 };
 
-/// A controller hosted on a bus, with its XCP slave (docs/xcp.md): XCP_CRO frames go to the
-/// slave, every other frame to the controller; after each step the DAQ DTOs of the step, then a
-/// waiting command's answer. The bus must outlive the node. Not thread-safe.
+/// A controller hosted on a bus, with its XCP slave (docs/xcp.md) and its UDS server
+/// (docs/uds.md): XCP_CRO frames go to the slave, UDS request frames to the server, every other
+/// frame to the controller; after each step the DAQ DTOs of the step, a waiting XCP command's
+/// answer, then the step's DTC tests and at most one UDS frame. An accepted ECUReset restarts
+/// the controller after its response (the DTC memory, a member of the node, survives it). The
+/// bus must outlive the node. Not thread-safe.
 class EcuNode {
  public:
   EcuNode(const control::ControllerCalibration<double>& calibration, can::Bus& bus);
@@ -38,7 +44,8 @@ class EcuNode {
   /// Cost: one decode, or one XCP command.
   void on_frame(const can::ReceivedFrame& received, std::uint64_t now_us);
   /// One controller step at `now_us` (sends ECU_COMMAND, ECU_STATUS), then the XCP DAQ DTOs of
-  /// the step and a waiting XCP answer; updates the report.
+  /// the step and a waiting XCP answer, then UDS (the DTC tests of the step, ISO-TP on `now_us`,
+  /// at most one request served and one frame sent; a reset if one was asked); updates the report.
   void step(std::uint64_t now_us);
   /// Between steps: renews the XCP command budget when `monotonic_us` is 10 ms or more past the
   /// last renewal (a controller that is not stepping, e.g. before the plant starts, still
@@ -49,6 +56,10 @@ class EcuNode {
   const control::Controller<double>& controller() const { return controller_; }
   /// The XCP slave and its CAN side (counters, session, DAQ lists).
   const xcp::Endpoint& xcp() const { return xcp_; }
+  /// The UDS server and its CAN side (session, ISO-TP link, counters).
+  const uds::Endpoint& uds() const { return uds_; }
+  /// The DTC memory (kept across ECUResets).
+  const uds::DtcMemory& dtc_memory() const { return dtc_memory_; }
   /// The XCP memory map (addresses of the tuning page and the measurements).
   const xcp::ControllerMemory<double>& xcp_memory() const { return xcp_memory_; }
   /// The run's counts (controller counters folded in at each step).
@@ -69,7 +80,10 @@ class EcuNode {
   xcp::ControllerMemory<double> xcp_memory_;  // after controller_: it refers to it
   xcp::Endpoint xcp_{};
   std::uint64_t xcp_budget_us_ = 0;  // monotonic time of the last budget renewal
+  uds::Endpoint uds_{};
+  uds::DtcMemory dtc_memory_{};  // outside the controller: an ECUReset keeps it
   EcuReport report_{};
+  EcuReport before_resets_{};    // the controller's counts up to its latest restart
 };
 
 /// The controller calibration for an algorithm name ("optimal" or "thesis") with the project's

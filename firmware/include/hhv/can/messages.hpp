@@ -40,6 +40,7 @@ enum class Node : std::uint8_t {
   plant = 0,
   ecu = 1,
   xcp = 2,
+  tester = 3,
 };
 
 /// The 11-bit identifiers of all messages.
@@ -63,6 +64,18 @@ inline constexpr std::uint32_t kXcpDto = 0x701;  ///< XCP_DTO, from ECU
 inline constexpr std::uint8_t kXcpCroFramesPerCycle = 1;
 inline constexpr std::uint8_t kXcpDtoFramesPerCycle = 3;
 }  // namespace xcp_ids
+
+/// The UDS-on-CAN identifiers (ISO 14229-1 over ISO 15765-2 frames, no codec, no E2E;
+/// docs/uds.md), and the most frames each may carry per GenMsgCycleTime (BA_
+/// "DiagMaxFramesPerCycle", the bus-load budget).
+namespace uds_ids {
+inline constexpr std::uint32_t kUdsFuncReq = 0x7DF;  ///< UDS_FUNC_REQ, from TESTER
+inline constexpr std::uint32_t kUdsPhysReq = 0x7E0;  ///< UDS_PHYS_REQ, from TESTER
+inline constexpr std::uint32_t kUdsPhysRsp = 0x7E8;  ///< UDS_PHYS_RSP, from ECU
+inline constexpr std::uint8_t kUdsFuncReqFramesPerCycle = 1;
+inline constexpr std::uint8_t kUdsPhysReqFramesPerCycle = 1;
+inline constexpr std::uint8_t kUdsPhysRspFramesPerCycle = 1;
+}  // namespace uds_ids
 
 /// The E2E data IDs of all messages (DBC BA_ "E2EDataId"), the CRC's hidden prefix.
 namespace data_ids {

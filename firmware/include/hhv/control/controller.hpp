@@ -153,6 +153,26 @@ class Controller {
     return ControllerStatus::ok;
   }
 
+  /// A soft reset (UDS ECUReset, docs/uds.md): the controller starts again as constructed, with
+  /// the calibration in use and the same hooks — INIT, no input received, the command shaper
+  /// at 0, alive counters at 0 — and, as a reset clears an ECU's RAM, its counters start again
+  /// at 0 (steps included: a reader sees the restart). Returns nothing. Cost: O(sizeof state).
+  void restart() noexcept {
+    monitor_ = InputMonitor{};
+    inputs_ = Inputs<Real>{};
+    core_ = CoreState<Real>{};
+    outputs_ = Outputs<Real>{};
+    counters_ = Counters{};
+    command_frame_ = hhv::can::Frame{};
+    energy_frame_ = hhv::can::Frame{};
+    status_frame_ = hhv::can::Frame{};
+    sync_phase_ = hhv::can::SyncPhase::idle;
+    sync_pending_ = false;
+    command_counter_ = 0;
+    energy_counter_ = 0;
+    status_counter_ = 0;
+  }
+
   /// The outputs of the latest step (INIT, command 0, invalid before the first). Cost: O(1).
   const Outputs<Real>& outputs() const noexcept { return outputs_; }
   /// The inputs as the latest step saw them (freshest valid values, validity). Cost: O(1).
