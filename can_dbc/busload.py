@@ -21,6 +21,11 @@ XCP on CAN (the messages with BA_ "XcpMaxFramesPerCycle" > 0, docs/xcp.md) is co
 each carries at most that many frames per GenMsgCycleTime, and the load "with XCP" adds them, at
 that budget, to every control message (`load_with_xcp_pct`) and to the default mode's, i.e.
 without the messages sent only in the accumulator mode (`default_mode_with_xcp_pct`).
+
+UDS on CAN (BA_ "DiagMaxFramesPerCycle" > 0, docs/uds.md) likewise: a tester polling at the
+server's budget — one request frame (or flow control) and one response frame per 10 ms step —
+is `uds_load_pct`, added to the default mode's in `default_mode_with_uds_pct` and to every
+control message in `load_with_uds_pct`.
 """
 from __future__ import annotations
 
@@ -75,6 +80,10 @@ class BusLoad:
     load_with_xcp_pct: float = 0.0      # every control message and XCP
     default_mode_pct: float = 0.0       # control messages but those of the accumulator mode only
     default_mode_with_xcp_pct: float = 0.0
+    uds_messages: list = None           # UDS at its frame budget (not in `messages`)
+    uds_load_pct: float = 0.0
+    load_with_uds_pct: float = 0.0      # every control message and a tester polling
+    default_mode_with_uds_pct: float = 0.0
 
 
 ACCUMULATOR_ONLY = "only in the accumulator mode"  # what the DBC's comments say of such messages
@@ -98,7 +107,7 @@ def compute(dbc_path: Path = DEFAULT_DBC) -> BusLoad:
     if "Baudrate" not in attrs:
         raise BusLoadError(f"{dbc_path}: no BA_ \"Baudrate\"; add BA_ \"Baudrate\" 500000;")
     bitrate = int(attrs["Baudrate"].value)
-    loads, xcp = [], []
+    loads, xcp, uds = [], [], []
     total_bits = 0.0
     nominal_bits = 0.0
     default_bits = 0.0
@@ -107,11 +116,16 @@ def compute(dbc_path: Path = DEFAULT_DBC) -> BusLoad:
             raise BusLoadError(f"{dbc_path}: {m.name} has no GenMsgCycleTime; the load needs a period")
         attrs_m = m.dbc.attributes if m.dbc is not None else {}
         frames = int(attrs_m["XcpMaxFramesPerCycle"].value) if "XcpMaxFramesPerCycle" in attrs_m else 0
+        diag = int(attrs_m["DiagMaxFramesPerCycle"].value) if "DiagMaxFramesPerCycle" in attrs_m else 0
+        frames = frames or diag
         worst = frame_bits_worst_case(m.length, m.is_extended_frame)
         nominal = frame_bits_nominal(m.length, m.is_extended_frame)
         per_s = 1000.0 / m.cycle_time * max(frames, 1)
         load = MessageLoad(m.name, m.frame_id, m.length, int(m.cycle_time), nominal, worst,
                            worst * 1e6 / bitrate, 100.0 * worst * per_s / bitrate, max(frames, 1))
+        if diag:
+            uds.append(load)
+            continue
         if frames:
             xcp.append(load)
             continue
@@ -123,8 +137,10 @@ def compute(dbc_path: Path = DEFAULT_DBC) -> BusLoad:
     xcp_pct = sum(x.load_pct for x in xcp)
     total_pct = 100.0 * total_bits / bitrate
     default_pct = 100.0 * default_bits / bitrate
+    uds_pct = sum(x.load_pct for x in uds)
     return BusLoad(bitrate, loads, total_bits, total_pct, 100.0 * nominal_bits / bitrate,
-                   xcp, xcp_pct, total_pct + xcp_pct, default_pct, default_pct + xcp_pct)
+                   xcp, xcp_pct, total_pct + xcp_pct, default_pct, default_pct + xcp_pct,
+                   uds, uds_pct, total_pct + uds_pct, default_pct + uds_pct)
 
 
 def markdown_table(load: BusLoad) -> str:
@@ -146,6 +162,13 @@ def markdown_table(load: BusLoad) -> str:
         rows.append(f"| | **with XCP at its budget** | | | | | | **{load.load_with_xcp_pct:.2f}** |")
         rows.append(f"| | **default mode with XCP** | | | | | | "
                     f"**{load.default_mode_with_xcp_pct:.2f}** |")
+    for m in load.uds_messages or []:
+        rows.append(f"| 0x{m.frame_id:03X} | {m.name} (UDS, ≤ {m.frames_per_period} per period) | "
+                    f"{m.payload_bytes} | {m.period_ms} | {m.bits_nominal} | {m.bits_worst_case} | "
+                    f"{m.frame_time_us:.0f} | {m.load_pct:.2f} |")
+    if load.uds_messages:
+        rows.append(f"| | **default mode with a UDS tester polling** | | | | | | "
+                    f"**{load.default_mode_with_uds_pct:.2f}** |")
     return "\n".join(rows)
 
 
@@ -171,6 +194,9 @@ def main(argv=None) -> int:
         if load.xcp_messages:
             print(f"with XCP at its frame budget: {load.load_with_xcp_pct:.2f} %; "
                   f"default mode with XCP: {load.default_mode_with_xcp_pct:.2f} %")
+        if load.uds_messages:
+            print(f"with a UDS tester polling at the server's budget: default mode "
+                  f"{load.default_mode_with_uds_pct:.2f} %, every message {load.load_with_uds_pct:.2f} %")
     if args.max_load is not None and load.load_pct >= args.max_load:
         print(f"busload: worst-case load {load.load_pct:.2f} % is not below {args.max_load} %; "
               f"lengthen periods or merge messages in {args.dbc}", file=sys.stderr)

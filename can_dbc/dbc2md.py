@@ -87,6 +87,15 @@ def tables(msgs, bus, load, example: str = "") -> str:
         for x in bus["xcp"]:
             w(f"| 0x{x.frame_id:03X} | {x.name} | {x.sender} | {x.cycle_ms} | {x.frames_per_cycle} | "
               f"{cell(x.comment)} |")
+    if bus.get("diag"):
+        w("")
+        w("UDS on CAN (ISO 14229-1 over ISO 15765-2 frames: no codec, no E2E; docs/uds.md):")
+        w("")
+        w("| ID | Message | Sender | Cycle (ms) | Frames per cycle, at most | What it carries |")
+        w("|---|---|---|---|---|---|")
+        for x in bus["diag"]:
+            w(f"| 0x{x.frame_id:03X} | {x.name} | {x.sender} | {x.cycle_ms} | {x.frames_per_cycle} | "
+              f"{cell(x.comment)} |")
     w("")
     w("### Signals")
     for m in msgs:
@@ -131,6 +140,12 @@ def tables(msgs, bus, load, example: str = "") -> str:
           f"**{load.default_mode_with_xcp_pct:.2f} %** in the default mode, under the limit, and "
           f"{load.load_with_xcp_pct:.2f} % with the accumulator mode's messages too, over it "
           f"(docs/xcp.md).")
+    if load.uds_messages:
+        w(f"With a UDS tester polling at the server's budget (one request or flow-control frame and "
+          f"one response frame per 10 ms): **{load.default_mode_with_uds_pct:.2f} %** in the "
+          f"default mode, under the limit, and {load.load_with_uds_pct:.2f} % with the accumulator "
+          f"mode's messages too (docs/uds.md). XCP DAQ at its budget and a tester together exceed "
+          f"it: {load.default_mode_with_xcp_pct + load.uds_load_pct:.2f} %.")
     return "\n".join(o)
 
 

@@ -1,6 +1,6 @@
 # libFuzzer targets of hhv-hil (a separate CMake project: needs clang++): the controller's frame
-# intake, the codec, the cycle-file parser, the plant command link and the XCP slave; one CTest
-# test per target runs it for a fixed time.
+# intake, the codec, the cycle-file parser, the plant command link, the XCP slave and the UDS
+# server; one CTest test per target runs it for a fixed time.
 #   cmake -S tests/fuzz -B build-fuzz -G Ninja -DCMAKE_CXX_COMPILER=clang++ && cmake --build build-fuzz
 #   ctest --test-dir build-fuzz          (or tests/fuzz/run.sh; longer: build-fuzz/fuzz_codec -max_total_time=600 ...)
 cmake_minimum_required(VERSION 3.25)
@@ -43,3 +43,4 @@ hhv_fuzz_target(fuzz_codec)
 hhv_fuzz_target(fuzz_cycle_parser ${HHV_ROOT}/host/sim/cycle.cpp)
 hhv_fuzz_target(fuzz_plant_command_link ${HHV_ROOT}/host/plant/command_link.cpp)
 hhv_fuzz_target(fuzz_xcp_intake)
+hhv_fuzz_target(fuzz_uds_intake)

@@ -62,9 +62,15 @@ def is_xcp(m) -> bool:
     return "XcpMaxFramesPerCycle" in a and int(a["XcpMaxFramesPerCycle"].value) > 0
 
 
+def is_uds(m) -> bool:
+    """UDS on CAN (BA_ "DiagMaxFramesPerCycle" > 0): ISO-TP frames, no codec, no E2E."""
+    a = m.dbc.attributes if m.dbc is not None else {}
+    return "DiagMaxFramesPerCycle" in a and int(a["DiagMaxFramesPerCycle"].value) > 0
+
+
 def control_messages(db):
-    """The E2E-protected messages the generated codec covers (every one but XCP's)."""
-    return [m for m in db.messages if not is_xcp(m)]
+    """The E2E-protected messages the generated codec covers (every one but XCP's and UDS's)."""
+    return [m for m in db.messages if not is_xcp(m) and not is_uds(m)]
 
 
 @pytest.fixture(scope="module")
@@ -151,7 +157,7 @@ def test_dbc_loads_strictly_in_cantools_without_warnings(caplog):
         db = cantools.database.load_file(str(DBC), strict=True)
     assert [str(w.message) for w in python_warnings] == []
     assert [r.getMessage() for r in caplog.records if r.levelno >= logging.WARNING] == []
-    assert len(db.messages) == 11
+    assert len(db.messages) == 14  # 9 control, 2 XCP, 3 UDS
     assert len(control_messages(db)) == 9
 
 
@@ -167,7 +173,8 @@ def test_dbc_loads_in_canmatrix_without_warnings(caplog):
     assert [str(w.message) for w in python_warnings] == []
     assert matrix.load_errors == []
     assert sorted(f.arbitration_id.id for f in matrix.frames) == [
-        0x080, 0x090, 0x100, 0x110, 0x120, 0x130, 0x140, 0x150, 0x190, 0x700, 0x701]
+        0x080, 0x090, 0x100, 0x110, 0x120, 0x130, 0x140, 0x150, 0x190, 0x700, 0x701, 0x7DF, 0x7E0,
+        0x7E8]
     assert int(matrix.attributes["Baudrate"]) == 500000
 
 
@@ -208,7 +215,7 @@ REQUIRED_SIGNALS = {
 
 def test_dbc_has_the_agreed_messages_and_layout(db):
     assert int(db.dbc.attributes["Baudrate"].value) == 500000
-    assert sorted(n.name for n in db.nodes) == ["ECU", "PLANT", "XCP"]
+    assert sorted(n.name for n in db.nodes) == ["ECU", "PLANT", "TESTER", "XCP"]
     ids = set()
     for m in control_messages(db):
         assert m.name in REQUIRED_MESSAGES, f"unexpected message {m.name}"
@@ -299,6 +306,26 @@ def test_xcp_messages_are_below_every_control_frame_and_within_the_bus_budget(db
     assert math.isclose(load.load_with_xcp_pct, load.load_pct + load.xcp_load_pct)
     # DAQ running at its budget in the default mode stays below the limit (issue 19)
     assert load.default_mode_with_xcp_pct < 30.0, f"{load.default_mode_with_xcp_pct:.2f} %"
+
+
+def test_uds_messages_are_below_every_control_frame_and_within_the_bus_budget(db):
+    uds = {m.name: m for m in db.messages if is_uds(m)}
+    assert {n: (m.frame_id, m.senders) for n, m in uds.items()} == {
+        "UDS_FUNC_REQ": (0x7DF, ["TESTER"]), "UDS_PHYS_REQ": (0x7E0, ["TESTER"]),
+        "UDS_PHYS_RSP": (0x7E8, ["ECU"])}
+    assert min(m.frame_id for m in uds.values()) > max(m.frame_id for m in control_messages(db))
+    assert min(m.frame_id for m in uds.values()) > max(m.frame_id for m in db.messages if is_xcp(m))
+    for m in uds.values():
+        assert m.length == 8 and m.cycle_time == 10 and m.comment and not m.is_extended_frame
+        assert "E2EDataId" not in m.dbc.attributes, m.name
+        # the server's budget (firmware/include/hhv/uds/can_endpoint.hpp static_asserts it)
+        assert int(m.dbc.attributes["DiagMaxFramesPerCycle"].value) == 1
+    load = busload.compute(DBC)
+    assert [m.name for m in load.uds_messages] == ["UDS_FUNC_REQ", "UDS_PHYS_REQ", "UDS_PHYS_RSP"]
+    assert math.isclose(load.uds_load_pct, 3 * busload.frame_bits_worst_case(8) * 100 / 500000 * 100)
+    assert math.isclose(load.default_mode_with_uds_pct, load.default_mode_pct + load.uds_load_pct)
+    # a tester polling at the server's budget in the default mode stays below the limit (issue 22)
+    assert load.default_mode_with_uds_pct < 30.0, f"{load.default_mode_with_uds_pct:.2f} %"
 
 
 # ---------------------------------------------------------------- E2E against Python

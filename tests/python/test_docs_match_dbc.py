@@ -53,6 +53,11 @@ def is_xcp(m) -> bool:
     return "XcpMaxFramesPerCycle" in a and int(a["XcpMaxFramesPerCycle"].value) > 0
 
 
+def is_uds(m) -> bool:
+    a = m.dbc.attributes if m.dbc is not None else {}
+    return "DiagMaxFramesPerCycle" in a and int(a["DiagMaxFramesPerCycle"].value) > 0
+
+
 def name_pattern(db):
     prefixes = "|".join(re.escape(n.name) for n in db.nodes)
     return re.compile(rf"\b(?:{prefixes})_[A-Z0-9_]*[A-Z0-9]\b")
@@ -114,7 +119,7 @@ def test_every_can_id_next_to_a_name_is_the_dbc_s(db, page):
 
 @pytest.mark.parametrize("page", PAGES, ids=page_id)
 def test_every_message_count_is_the_dbc_s(db, page):
-    control = [m for m in db.messages if not is_xcp(m)]
+    control = [m for m in db.messages if not is_xcp(m) and not is_uds(m)]
     total = len(control)
     everything = len(db.messages)
     default_mode = sum(1 for m in control if ACCUMULATOR_ONLY not in (m.comment or ""))
