@@ -109,7 +109,8 @@ else
   for entry in "can python-can" "cantools cantools" "canmatrix.formats canmatrix" \
                "numpy numpy" "matplotlib.pyplot matplotlib" "pytest pytest" "hhv_trace tools/" \
                "distributed distributed" "pyarrow.parquet pyarrow" "tqdm tqdm" "hhv_campaign tools/" \
-               "pyxcp pyxcp" "pya2l pya2ldb" "serial pyserial"; do
+               "pyxcp pyxcp" "pya2l pya2ldb" "serial pyserial" "udsoncan udsoncan" \
+               "isotp can-isotp"; do
     read -r module package <<<"$entry"
     MPLBACKEND=Agg "$python" -c "import $module" 2>/dev/null || {
       echo "setup check: .venv cannot import '$module': pip package '$package' (tools/requirements.txt; run tools/setup.sh)" >&2
