@@ -95,11 +95,18 @@ def test_udsoncan_reads_clears_and_resets_hhv_ecu_during_a_realtime_run(db, tmp_
     import can
     import isotp
     import udsoncan
+    import udsoncan.exceptions
     from udsoncan.client import Client
     from udsoncan.connections import PythonIsoTpConnection
     from udsoncan.exceptions import NegativeResponseException
 
     out = tmp_path
+    import logging
+    log = logging.FileHandler(out / "isotp.log")
+    log.setFormatter(logging.Formatter("%(relativeCreated)9.1f %(name)s %(levelname)s %(message)s"))
+    for name in ("isotp", "UdsClient", "Connection"):
+        logging.getLogger(name).addHandler(log)
+        logging.getLogger(name).setLevel(logging.DEBUG)
     ecu = start(["ecu", "--bus", "vcan0", "--mode", "realtime", "--idle-timeout-s", "60", "--json"],
                 out, "ecu")
     time.sleep(0.5)
@@ -117,9 +124,20 @@ def test_udsoncan_reads_clears_and_resets_hhv_ecu_during_a_realtime_run(db, tmp_
     rec = None
     try:
         with Client(PythonIsoTpConnection(stack), config=config) as client:
-            # Before the plant: the server answers (the controller steps on its own clock).
-            assert client.read_data_by_identifier_first(0xF195) == "hhv-hil 0.1.0"
             rec = Recorder("vcan0")
+            # Before the plant: the server answers (the controller steps on its own clock) once
+            # hhv ecu is up (a TCG VM may take a while to start it).
+            version = None
+            for attempt in range(10):
+                try:
+                    version = client.read_data_by_identifier_first(0xF195)
+                    break
+                except udsoncan.exceptions.TimeoutException:
+                    continue
+            uds_seen = [(hex(m.arbitration_id), bytes(m.data).hex()) for m in rec.snapshot()
+                        if m.arbitration_id in (0x7DF, 0x7E0, 0x7E8)]
+            assert version == "hhv-hil 0.1.0", (uds_seen[:20], (out / "ecu.err").read_text())
+            print(f"hhv ecu answered at attempt {attempt + 1}")
             plant = start(["plant", "--bus", "vcan0", "--mode", "realtime", "--cycle", cycle_file,
                            "--ecu-timeout-ms", "2000", "--wait-ecu-s", "30", "--json",
                            "--no-baseline", "--no-progress"], out, "plant")
@@ -173,6 +191,14 @@ def test_udsoncan_reads_clears_and_resets_hhv_ecu_during_a_realtime_run(db, tmp_
             assert client.read_data_by_identifier_first(0xF186)[0] == 1  # default session again
             prc, pj, perr = finish(plant, out, "plant")
             erc, ej, eerr = finish(ecu, out, "ecu")
+    except BaseException:
+        if rec is not None:  # what the tester and the server said, for the failure report
+            t0 = rec.snapshot()[0].timestamp if rec.snapshot() else 0.0
+            for m in rec.snapshot():
+                if m.arbitration_id in (0x7DF, 0x7E0, 0x7E8):
+                    print(f"{m.timestamp - t0:9.4f} {m.arbitration_id:03X} {bytes(m.data).hex()}")
+        print("".join((out / "isotp.log").read_text().splitlines(True)[-60:]))
+        raise
     finally:
         injector.close()
         functional.shutdown()
