@@ -1,4 +1,4 @@
-# The `hhv-trace` command line: summary, plot, decode, convert. Wiring only; bad input gets one
+# The `hhv-trace` command line: summary, plot, decode, uds, convert. Wiring only; bad input gets one
 # line on stderr ("hhv-trace: error: ...") and exit status 2, never a traceback.
 from __future__ import annotations
 
@@ -43,6 +43,10 @@ def _parser() -> argparse.ArgumentParser:
     d.add_argument("-o", "--output", default="-", metavar="CSV", help="output file (default: stdout)")
     d.add_argument("--long", action="store_true",
                    help="long format: one row per signal value (time, message, signal, value, unit)")
+    u = sub.add_parser("uds", help="the UDS conversation: one line per request with its service, "
+                       "response or NRC, response time and the DTCs ReadDTCInformation reported")
+    u.add_argument("log", type=Path)
+    u.add_argument("--json", action="store_true", help="print JSON instead of text")
     c = sub.add_parser("convert", help="convert between python-can's log formats (by extension)")
     c.add_argument("input", type=Path)
     c.add_argument("output", type=Path)
@@ -105,6 +109,20 @@ def _run(args) -> int:
             raise TraceError(f"{args.output}: cannot write the CSV ({exc.strerror}); check the folder")
         if args.output != "-":
             print(f"{args.output}: {rows} rows", file=sys.stderr)
+        return 0
+    if args.command == "uds":
+        from hhv_trace.uds import render_lines, transaction_lines
+
+        trace = _load(args)
+        u = trace.uds
+        if args.json:
+            print(json.dumps(_clean({"summary": u.summary(),
+                                     "transactions": [t.as_dict() for t in u.transactions]}), indent=2))
+        elif u.summary() is None:
+            print(f"{args.log}: no UDS frame (IDs {', '.join(f'0x{v:03X}' for v in u.ids.values())})")
+        else:
+            lines = transaction_lines(u, trace.first_log_s or 0.0) + render_lines(u.summary())
+            print("\n".join(lines))
         return 0
     if args.command == "convert":
         from hhv_trace.convert import convert

@@ -13,6 +13,10 @@ and their range, the time shares of ECU_ENERGY's EnergyMode and fault flags, the
 CmdEngineStop = 1 and of a negative command, the time the engine stood (PLANT_ENGINE 0 rpm) and
 its stops and starts, the equivalence factor's range. Without them it is None. Fuel is only what
 PLANT_ENGINE.FuelRate carries (the plant burns an engine restart's fuel through it).
+
+When the trace carries UDS (a tester on the bus), the `uds` section has the requests and
+responses per service, the negative responses by NRC name, the response times, the DTCs that
+ReadDTCInformation reported with their status bits, and ISO-TP errors; otherwise it is None.
 """
 from __future__ import annotations
 
@@ -22,6 +26,7 @@ import numpy as np
 
 from hhv_trace.paths import busload_module
 from hhv_trace.trace import Trace
+from hhv_trace.uds import render_lines as uds_lines
 
 FUEL_DENSITY_KG_M3 = 718.95        # Table 3-4 (Appendix A: rho_f = 718.95)
 METRES_PER_MILE = 1609.344
@@ -278,6 +283,8 @@ def summarize(trace: Trace) -> dict:
         "missing_signals": missing,
         "messages": _message_stats(trace),
         "bus_load": _bus_load(trace),
+        # UDS requests, responses, NRCs and DTCs (hhv_trace/uds.py); None without UDS frames.
+        "uds": trace.uds.summary() if trace.uds is not None else None,
     }
 
 
@@ -375,6 +382,7 @@ def render_text(s: dict) -> str:
                      f"worst-case stuffing, over the log's {b['window_s']:.2f} s{extra}")
     else:
         lines.append("\nbus load    n/a (can_dbc/busload.py not found next to the DBC)")
+    lines.extend(uds_lines(s.get("uds")))
     if s["problem_examples"]:
         lines.append("")
         lines.append("first problems:")

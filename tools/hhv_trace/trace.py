@@ -5,6 +5,10 @@
 Every frame of a DBC message is counted; only frames with DLC 8 and a good E2E CRC are decoded
 (as the ECU's receiver would), and their counter sequence is checked like hhv::can::e2e::check.
 
+UDS frames (UDS_PHYS_REQ, UDS_FUNC_REQ, UDS_PHYS_RSP) are counted and timed like the others
+but not decoded into signals: they go to hhv_trace/uds.py (ISO-TP reassembly, requests and
+responses, DTCs), whose result is `Trace.uds`.
+
 Time base: when the trace holds PLANT_SYNC, a frame's time is the SyncStep of the good PLANT_SYNC
 nearest to it in log time (the latest one before it if the log's timestamps go backwards) times
 the DBC cycle time (10 ms), relative to the first one: the simulation's own clock, whatever
@@ -22,6 +26,7 @@ import numpy as np
 from hhv_trace.e2e import COUNTER_BYTE, COUNTER_MASK, E2eReceiver
 from hhv_trace.reader import ReadProblems, read_messages
 from hhv_trace.senders import SenderCheck
+from hhv_trace.uds import UdsDecoder, ids_from_dbc
 
 SYNC_MESSAGE = "PLANT_SYNC"
 SYNC_STEP_SIGNAL = "SyncStep"
@@ -82,6 +87,7 @@ class Trace:
     frames_before_sync: int = 0
     duration_s: float = 0.0
     dbc_path: Optional[Path] = None
+    uds: Optional[UdsDecoder] = None  # the UDS traffic (hhv_trace/uds.py)
 
     def get(self, name: str) -> Optional[MessageTrace]:
         """The message's trace if it has at least one accepted sample, else None."""
@@ -114,6 +120,7 @@ def load_trace(path: Path, db, progress: bool = True, dbc_path: Optional[Path] =
                                         period)
         by_key[(m.frame_id, bool(m.is_extended_frame))] = (m, messages[m.name])
     trace = Trace(Path(path), db, messages, dbc_path=dbc_path)
+    trace.uds = UdsDecoder(ids_from_dbc(db))
     sync_step: Optional[int] = None
     syncs_seen = 0  # the sender check's clock: PLANT_SYNC frames so far (never goes back)
     last_ts: Optional[float] = None
@@ -143,6 +150,9 @@ def load_trace(path: Path, db, progress: bool = True, dbc_path: Optional[Path] =
         dbc_msg, mt = hit
         mt.frames += 1
         mt.arrival_s.append(ts)
+        if trace.uds.wants(msg.arbitration_id):  # ISO-TP frames: no E2E, no physical signals
+            trace.uds.feed(ts, msg.arbitration_id, data)
+            continue
         if mt.data_id is not None:
             status = mt.e2e.check(data, mt.data_id)
             if status in ("wrong_dlc", "crc_mismatch"):
