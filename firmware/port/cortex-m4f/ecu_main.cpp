@@ -1,5 +1,6 @@
-// The ECU application image for QEMU mps2-an386: the unchanged controller (Real = float) and its
-// XCP slave on CAN frames carried by SLCAN over UART0, stepped on PLANT_SYNC or a 10 ms SysTick.
+// The ECU application image for QEMU mps2-an386: the unchanged controller (Real = float), its
+// XCP slave and UDS server on CAN frames carried by SLCAN over UART0, stepped on PLANT_SYNC or a
+// 10 ms SysTick; the DTC memory lives in .noinit RAM.
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
@@ -8,6 +9,9 @@
 #include "hhv/can/messages.hpp"
 #include "hhv/control/controller.hpp"
 #include "hhv/slcan/slcan.hpp"
+#include "hhv/uds/can_endpoint.hpp"
+#include "hhv/uds/controller_diag.hpp"
+#include "hhv/uds/dtc.hpp"
 #include "hhv/xcp/can_endpoint.hpp"
 #include "hhv/xcp/controller_memory.hpp"
 #include "semihosting.h"
@@ -71,13 +75,43 @@ hhv::xcp::ControllerMemory<Real> g_xcp_memory(g_controller);
 hhv::xcp::Endpoint g_xcp{};
 constexpr hhv::xcp::CanIds kXcpIds{hhv::can::xcp_ids::kXcpCro, hhv::can::xcp_ids::kXcpDto};
 
-/// One controller step, then XCP: the step's measurements, its DAQ DTOs, a renewed command
-/// budget. Cost: one step() (≈ 27 model evaluations), one snapshot, ≤ 2 DTOs.
+/// UDS (docs/uds.md): the server with its ISO-TP link and mailbox, and its CAN identifiers.
+hhv::uds::Endpoint g_uds{};
+constexpr hhv::uds::CanIds kUdsIds = hhv::uds::dbc_ids();
+
+/// Storage for the DTC memory that no start-up code writes: a union whose empty constructor
+/// leaves its member alone (DtcMemory's own member initializers would make the compiler place an
+/// initial image, which a .noinit section cannot take).
+union NoInitDtcMemory {
+  NoInitDtcMemory() {}  // NOLINT: on purpose, initialises nothing
+  hhv::uds::DtcMemory memory;
+};
+
+/// The DTC memory, in the .noinit RAM section (mps2_an386.ld): start-up neither loads nor zeroes
+/// it, so it keeps its contents over a reset that keeps RAM; main() adopts it if its magic words
+/// are intact and clears it otherwise (RAM after power-on).
+__attribute__((section(".noinit"))) NoInitDtcMemory g_dtc_storage;
+hhv::uds::DtcMemory& g_dtc_memory = g_dtc_storage.memory;
+
+/// One controller step (its ECU_COMMAND and ECU_STATUS are in the TX ring when it returns),
+/// then XCP: the step's measurements, its DAQ DTOs; then UDS: the step's DTC tests, at most one
+/// request served and one frame queued, after the control frames; an answered ECUReset restarts
+/// the controller (the DTC memory stays). Cost: one step() (≈ 27 model evaluations), one
+/// snapshot, ≤ 2 DTOs, one record_step() (31 debounce updates), one end_step().
 void control_step(std::uint64_t now) {
   g_controller.step(now);
   ++g_session.steps;
   g_xcp_memory.refresh();
   hhv::xcp::end_step(g_xcp, kXcpIds, &transmit, nullptr);
+  hhv::uds::record(g_uds, g_dtc_memory, hhv::uds::sample_of(g_controller));
+  const hhv::uds::StepOutcome outcome =
+      hhv::uds::end_step(g_uds, kUdsIds, g_dtc_memory, hhv::uds::ecu_data_of(g_controller), now,
+                         &transmit, nullptr);
+  if (outcome == hhv::uds::StepOutcome::reset) {
+    g_controller.restart();
+    hhv::uds::reset_ecu(g_uds, g_dtc_memory);
+    g_xcp_memory.refresh();
+  }
 }
 
 /// Writes a reply line (text + '\r') to the host. Cost: O(n).
@@ -139,6 +173,7 @@ void handle(const hhv::slcan::Command& c) {
         return;
       }
       if (hhv::xcp::receive(g_xcp, kXcpIds, c.frame)) return;  // answered in the main loop
+      if (hhv::uds::receive(g_uds, kUdsIds, c.frame)) return;  // served after the next step
       if (g_session.lockstep && c.frame.id == hhv::can::ids::kPlantSync) {
         hhv::can::PlantSync<Real> sync{};
         if (hhv::can::decode(c.frame, sync) == hhv::can::Status::ok) {
@@ -198,6 +233,8 @@ void print_summary(const hhv::slcan::Parser& parser) {
   append(line, n, " transmit_failures="); append_u32(line, n, c.transmit_failures);
   append(line, n, " xcp_commands="); append_u32(line, n, g_xcp.slave.counters.commands);
   append(line, n, " xcp_daq_dtos="); append_u32(line, n, g_xcp.slave.counters.daq_dtos);
+  append(line, n, " uds_request_frames="); append_u32(line, n, g_uds.counters.request_frames);
+  append(line, n, " dtc_operation_cycles="); append_u32(line, n, g_dtc_memory.operation_cycles);
   append(line, n, " stack_used_bytes="); append_u32(line, n, hhv_stack_used_bytes());
   line[n++] = '\n';
   line[n] = '\0';
@@ -230,6 +267,8 @@ int main(int argc, char** argv) {
     return 2;
   }
   static hhv::slcan::Parser parser;
+  (void)hhv::uds::adopt_or_clear(g_dtc_memory);  // kept over a warm reset, cleared at power-on
+  hhv::uds::start_operation_cycle(g_dtc_memory);
   g_uart.init();
   std::uint32_t stepped_ticks = 0;
   std::uint32_t xcp_ticks = 0;

@@ -1,5 +1,5 @@
 /* Linker script of the Cortex-M4F test image for QEMU's mps2-an386 (hw/arm/mps2.c):
- * code and constants in ZBT SSRAM1 at 0x00000000 (4 MiB); stack, data and bss in SSRAM2&3. */
+ * code and constants in ZBT SSRAM1 at 0x00000000 (4 MiB); stack, data, bss, noinit in SSRAM2&3. */
 ENTRY(hhv_reset_handler)
 
 MEMORY
@@ -77,6 +77,17 @@ SECTIONS
     *(.bss .bss.* COMMON)
     . = ALIGN(4);
     __bss_end = .;
+  } > RAM
+
+  /* RAM that start-up neither loads nor zeroes (startup.c copies .data and clears .bss only):
+   * what the ECU keeps over a warm reset, e.g. the UDS DTC memory (ecu_main.cpp), which carries
+   * magic words to tell kept contents from power-on garbage. */
+  .noinit (NOLOAD) : ALIGN(4)
+  {
+    __noinit_start = .;
+    KEEP(*(.noinit .noinit.*))
+    . = ALIGN(4);
+    __noinit_end = .;
   } > RAM
 
 }

@@ -109,7 +109,7 @@ inline constexpr std::uint32_t kMemoryMagic = 0x44544331U;  // "DTC1"
 
 /// The DTC memory: it lives outside the controller, so a soft reset (ECUReset) keeps it; on the
 /// Cortex-M4F it is in the .noinit RAM section, which the start-up code does not zero. Plain
-/// data, about 900 bytes.
+/// data, 1,380 bytes.
 struct DtcMemory {
   std::uint32_t magic = kMemoryMagic;
   DtcRecord records[kDtcCount] = {};
