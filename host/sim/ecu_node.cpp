@@ -58,6 +58,9 @@ void EcuNode::poll_xcp(std::uint64_t monotonic_us) {
 
 void EcuNode::step(std::uint64_t now_us) {
   controller_.step(now_us);
+  // The control frames (ECU_COMMAND, ECU_ENERGY, ECU_STATUS) go out first, before any XCP or
+  // UDS work of the step: measurement and diagnostics never delay a command.
+  flush();
   // XCP after the step, never before it: the step's DAQ DTOs, then a waiting command.
   xcp_memory_.refresh();
   xcp::end_step(xcp_, kXcpIds, &EcuNode::transmit, this);

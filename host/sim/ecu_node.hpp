@@ -43,7 +43,8 @@ class EcuNode {
   /// slave (answered at once while the step's budget lasts), any other to the controller.
   /// Cost: one decode, or one XCP command.
   void on_frame(const can::ReceivedFrame& received, std::uint64_t now_us);
-  /// One controller step at `now_us` (sends ECU_COMMAND, ECU_STATUS), then the XCP DAQ DTOs of
+  /// One controller step at `now_us` (sends ECU_COMMAND, ECU_STATUS: one send_all of their own,
+  /// before anything else of the step is done), then the XCP DAQ DTOs of
   /// the step and a waiting XCP answer, then UDS (the DTC tests of the step, ISO-TP on `now_us`,
   /// at most one request served and one frame sent; a reset if one was asked); updates the report.
   void step(std::uint64_t now_us);

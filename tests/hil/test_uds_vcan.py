@@ -126,8 +126,11 @@ def test_udsoncan_reads_clears_and_resets_hhv_ecu_during_a_realtime_run(db, tmp_
         params={"tx_padding": 0xCC, "blocksize": 0, "stmin": 0, "tx_data_min_length": 8,
                 "rx_flowcontrol_timeout": 5000, "rx_consecutive_frame_timeout": 5000})
     config = dict(udsoncan.configs.default_client_config)
+    # The tester keeps its own, generous P2: the server's P2 = 50 ms (from 0x10's answer) holds on
+    # a real bench, but a TCG VM shared by five processes delays a step by more now and then.
     config.update({"data_identifiers": codecs(), "dtc_snapshot_did_size": 2,
-                   "request_timeout": 10.0, "p2_timeout": 5.0, "p2_star_timeout": 10.0})
+                   "request_timeout": 10.0, "p2_timeout": 5.0, "p2_star_timeout": 10.0,
+                   "use_server_timing": False})
     injector = Injector(db)
     functional = can.Bus(interface="socketcan", channel="vcan0")
     plant = None
@@ -220,8 +223,13 @@ def test_udsoncan_reads_clears_and_resets_hhv_ecu_during_a_realtime_run(db, tmp_
     assert erc == 0 and ej["end_of_cycle"], eerr
     assert pj["steps"] == CYCLE_STEPS
     # The reset costs the plant at most the steps the controller needs to restart (real time in
-    # a TCG VM also loses a rare step without it).
-    assert pj["plant_bus"]["command_timeout_steps"] <= 10, pj["plant_bus"]
+    # a TCG VM also loses a rare step without it). A step the ECU took late shows in its own
+    # wake-up lateness: with the steps' timing both sides report, a starved VM is told apart
+    # from a server that delays the control step (which it never does: tests/loop).
+    timing = {side: {k: j["jitter"].get(k) for k in ("lateness_p99_us", "lateness_max_us", "overruns")}
+              for side, j in (("plant", pj), ("ecu", ej)) if j.get("jitter")}
+    print("plant_bus", pj["plant_bus"], "wake-up lateness", timing)
+    assert pj["plant_bus"]["command_timeout_steps"] <= 10, (pj["plant_bus"], timing)
     diag = [m for m in messages if m.arbitration_id in (0x7DF, 0x7E0, 0x7E8)]
     assert diag, "no UDS frame recorded"
     assert all(m.dlc == 8 for m in diag)

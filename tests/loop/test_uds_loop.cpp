@@ -7,6 +7,9 @@
 #include <deque>
 #include <functional>
 #include <map>
+#include <optional>
+#include <span>
+#include <string>
 #include <vector>
 
 #include "can/bus.hpp"
@@ -237,4 +240,87 @@ TEST(UdsLoop, FaultsGiveTheirDtcsAndFreezeFramesAcrossAClearAndAReset) {
   // The loop ran the whole cycle.
   EXPECT_GT(result.plant.steps, 19000U);
   EXPECT_EQ(result.plant.command_timeout_steps, 0U);  // the reset never starved the plant
+}
+
+namespace {
+
+/// The controller's endpoint as the ECU sees it: records each send_all() batch (one hand-over of
+/// frames to the bus) and forwards it. Each batch is the list of its IDs.
+class BatchRecorder final : public hhv::can::Bus {
+ public:
+  explicit BatchRecorder(hhv::can::Bus& inner) : inner_(inner) {}
+  std::vector<std::vector<std::uint32_t>> batches;
+
+  bool send(const hhv::can::Frame& f) override {
+    batches.push_back({f.id});
+    return inner_.send(f);
+  }
+  std::size_t send_all(std::span<const hhv::can::Frame> frames, std::span<bool> taken) override {
+    std::vector<std::uint32_t> ids;
+    for (const auto& f : frames) ids.push_back(f.id);
+    if (!ids.empty()) batches.push_back(ids);
+    return inner_.send_all(frames, taken);
+  }
+  std::optional<hhv::can::ReceivedFrame> receive(std::chrono::microseconds timeout) override {
+    return inner_.receive(timeout);
+  }
+  void shutdown() override { inner_.shutdown(); }
+  hhv::can::BusCounters counters() const override { return inner_.counters(); }
+  std::string interface_name() const override { return inner_.interface_name(); }
+
+ private:
+  hhv::can::Bus& inner_;
+};
+
+}  // namespace
+
+// docs/uds.md: diagnostics never delay a control step. The step's control frames are handed to
+// the bus on their own, before the server does any work of the step; the diagnostic frames follow
+// in a later hand-over, at most one per step. The plant's endpoint hears every UDS frame of a
+// busy tester (requests, flow control, multi-frame responses) and never misses a command.
+TEST(UdsLoop, ControlFramesLeaveBeforeAnyDiagnosticWork) {
+  hhv::can::LoopbackHub hub(4096, hhv::can::LoopbackHub::Threading::single);
+  std::uint64_t sim_clock_us = 0;
+  hub.set_clock([&sim_clock_us] { return sim_clock_us; });
+  auto plant_end = hub.connect();
+  auto ecu_end = hub.connect();
+  TesterBus tester(*ecu_end);
+  BatchRecorder ecu_side(tester);
+  tester.script = [](std::uint32_t step, TesterBus& t) {
+    if (step < 100 || step > 1900) return;
+    switch (step % 40) {  // each answered before the next: 25 frames out of 40 steps
+      case 0: t.request({0x19, 0x0A}); break;  // every DTC: FF + 18 CFs
+      case 25: t.request({0x22, 0xFD, 0x02, 0xFD, 0x04, 0xF1, 0x86, 0xFD, 0x00}); break;  // FF+CF
+      case 35: t.inject({0x02, 0x3E, 0x00}, hhv::can::uds_ids::kUdsFuncReq); break;
+      default: break;
+    }
+  };
+  hhv::sim::LoopOptions options{};
+  options.run_baseline = false;
+  const hhv::sim::Cycle cycle = hhv::sim::builtin_cycle("ECE15");
+  const hhv::sim::LoopResult result =
+      hhv::sim::run_closed_loop(cycle, options, {*plant_end, &ecu_side, true, &sim_clock_us});
+  const auto is_control = [](std::uint32_t id) {
+    return id == hhv::can::ids::kEcuCommand || id == hhv::can::ids::kEcuStatus ||
+           id == hhv::can::ids::kEcuEnergy;
+  };
+  std::size_t control_batches = 0, uds_frames = 0;
+  for (const auto& batch : ecu_side.batches) {
+    const bool control = std::any_of(batch.begin(), batch.end(), is_control);
+    const auto uds = std::count(batch.begin(), batch.end(), hhv::can::uds_ids::kUdsPhysRsp);
+    uds_frames += static_cast<std::size_t>(uds);
+    if (control) {
+      ++control_batches;
+      EXPECT_EQ(uds, 0) << "a control batch carries a diagnostic frame";
+      EXPECT_EQ(batch.front(), hhv::can::ids::kEcuCommand);
+    }
+  }
+  EXPECT_EQ(control_batches, result.plant.steps);
+  // 45 rounds, each: the 127-byte 0x59 0x0A (FF + 18 CFs), the flow control for the tester's
+  // FF, the 24-byte 0x62 (FF + 3 CFs), the 0x7E 0x00 single frame.
+  EXPECT_EQ(uds_frames, 45U * (19U + 1U + 4U + 1U));
+  EXPECT_LE(tester.max_frames_per_step, 1U);
+  EXPECT_EQ(tester.responses.size(), 45U * 3U);
+  EXPECT_EQ(result.plant.command_timeout_steps, 0U);
+  EXPECT_EQ(result.plant.commands_late, 0U);
 }
