@@ -91,6 +91,7 @@ union NoInitDtcMemory {
 /// it, so it keeps its contents over a reset that keeps RAM; main() adopts it if its magic words
 /// are intact and clears it otherwise (RAM after power-on).
 __attribute__((section(".noinit"))) NoInitDtcMemory g_dtc_storage;
+/// The DTC memory as the server and the DTC tests use it (the union's member).
 hhv::uds::DtcMemory& g_dtc_memory = g_dtc_storage.memory;
 
 /// One controller step (its ECU_COMMAND and ECU_STATUS are in the TX ring when it returns),
