@@ -158,6 +158,9 @@ def test_udsoncan_reads_clears_and_resets_hhv_ecu_during_a_realtime_run(db, tmp_
             client.clear_dtc(0xFFFFFF)
             time.sleep(0.5)
             assert not_jitter(client.get_dtc_by_status_mask(CONFIRMED).service_data.dtcs) == []
+            # The plant's step just before the faults: the freeze frame must be of a later one (a
+            # fixed bound would depend on how long the VM took to start the plant).
+            step_before_faults = client.read_data_by_identifier_first(0xFD04)[0]
             injector.run_for(0.3)
             time.sleep(0.3)
             got = client.get_dtc_by_status_mask(CONFIRMED).service_data.dtcs
@@ -168,7 +171,7 @@ def test_udsoncan_reads_clears_and_resets_hhv_ecu_during_a_realtime_run(db, tmp_
             sync_step, state, gear, wheel, speed, torque, engine, pressure, soc, command = \
                 snap.snapshots[0].data
             assert state == 3  # DEGRADED
-            assert 250 <= sync_step <= CYCLE_STEPS
+            assert step_before_faults <= sync_step <= CYCLE_STEPS, (step_before_faults, sync_step)
             assert 0.0 <= speed < 10.0 and 150.0 < pressure < 260.0
             live_step = client.read_data_by_identifier_first(0xFD04)[0]
             assert sync_step < live_step

@@ -147,6 +147,7 @@ def test_the_summary_names_services_nrcs_and_dtcs(trace_path):
     assert dtcs["0xF00283"]["bits"] == ["testFailed", "testFailedThisOperationCycle", "pendingDTC",
                                         "confirmedDTC", "testFailedSinceLastClear"]
     assert dtcs["0xF00381"]["bits"] == ["confirmedDTC", "testFailedSinceLastClear"]
+    assert 0.5 < dtcs["0xF00283"]["first_s"] < dtcs["0xF00283"]["last_s"] < 3.0  # from the log start
     # The control frames are unaffected, and UDS frames are not unknown IDs.
     assert s["frames"]["unknown_id"] == 0
     assert s["messages"]["ECU_COMMAND"]["count"] == 300
@@ -169,6 +170,7 @@ def test_the_uds_command_lists_each_transaction(trace_path):
     assert snap["dtc"] == "0xF00283" and snap["snapshots"][0]["did"] == "0xFD10"
     assert snap["snapshots"][0]["data"] == FREEZE.hex()
     assert all(t["response_time_ms"] is None or 0 < t["response_time_ms"] < 100 for t in transactions)
+    assert 0.5 <= transactions[0]["t_s"] < transactions[-1]["t_s"] < 3.0  # from the log start
     text = hhv_trace("uds", trace_path)
     assert "SecurityAccess" in text and "- ServiceNotSupported (7f2711)" in text
     assert "DTC 0xF00381 status 0x28 (confirmedDTC, testFailedSinceLastClear)" in text
@@ -201,3 +203,16 @@ def test_a_trace_without_uds_has_no_uds_section(db, tmp_path):
     s = json.loads(hhv_trace("summary", "--json", path))
     assert s["uds"] is None
     assert "no UDS frame" in hhv_trace("uds", path)
+
+
+def test_a_lost_response_leaves_its_request_unanswered_not_mispaired():
+    pad = b"\xcc" * 4
+    frames = [
+        (0.00, 0x7E0, b"\x03\x22\xfd\x04" + pad),   # its response lost by the recorder
+        (1.00, 0x7E0, b"\x03\x22\xfd\x02" + pad),   # the tester moved on
+        (1.01, 0x7E8, b"\x05\x62\xfd\x02\x02\x00" + pad[:2]),
+    ]
+    s = decode_frames(frames).summary()
+    assert s["positive"] == 1 and s["unanswered"] == 1
+    assert s["unanswered_requests"][0]["request"] == "22fd04"
+    assert s["response_time_ms"]["max"] < 20

@@ -114,14 +114,14 @@ def _run(args) -> int:
         from hhv_trace.uds import render_lines, transaction_lines
 
         trace = _load(args)
-        u = trace.uds
+        u, t0 = trace.uds, trace.first_log_s or 0.0
         if args.json:
-            print(json.dumps(_clean({"summary": u.summary(),
-                                     "transactions": [t.as_dict() for t in u.transactions]}), indent=2))
+            print(json.dumps(_clean({"summary": u.summary(t0),
+                                     "transactions": [t.as_dict(t0) for t in u.transactions]}), indent=2))
         elif u.summary() is None:
             print(f"{args.log}: no UDS frame (IDs {', '.join(f'0x{v:03X}' for v in u.ids.values())})")
         else:
-            lines = transaction_lines(u, trace.first_log_s or 0.0) + render_lines(u.summary())
+            lines = transaction_lines(u, t0) + render_lines(u.summary(t0))
             print("\n".join(lines))
         return 0
     if args.command == "convert":

@@ -284,7 +284,7 @@ def summarize(trace: Trace) -> dict:
         "messages": _message_stats(trace),
         "bus_load": _bus_load(trace),
         # UDS requests, responses, NRCs and DTCs (hhv_trace/uds.py); None without UDS frames.
-        "uds": trace.uds.summary() if trace.uds is not None else None,
+        "uds": trace.uds.summary(trace.first_log_s or 0.0) if trace.uds is not None else None,
     }
 
 

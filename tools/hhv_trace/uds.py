@@ -9,10 +9,11 @@ then a udsoncan `Request` or `Response` (`udsoncan.Response.from_payload`), whic
 service and the NRC; positive 0x19 responses are interpreted by udsoncan's ReadDTCInformation
 (DTC numbers, status bits, snapshot records).
 
-Pairing: a response belongs to the oldest outstanding request of its service (ISO 14229-1: one
-request at a time per tester); 0x78 responsePending keeps the request outstanding. A request
-that never got an answer (suppressPosRsp, functional with nothing to say, a lost response) is
-reported as unanswered.
+Pairing: a tester has one request at a time per addressing (ISO 14229-1), so a new request
+closes the one before it on the same ID as unanswered (suppressPosRsp, a functional request with
+nothing to say, a response lost or never sent), and a response belongs to the latest open
+request of its service; 0x78 responsePending keeps that request open. A lossy trace (a
+recorder that dropped frames) thus pairs what it can and counts the rest.
 """
 from __future__ import annotations
 
@@ -136,8 +137,9 @@ class Transaction:
     pending: int = 0                 # 0x78 responsePending answers before the final one
     dtcs: List[dict] = field(default_factory=list)
 
-    def as_dict(self) -> dict:
-        return {"t_s": self.start_s, "addressing": self.addressing, "service": self.service,
+    def as_dict(self, t0: float = 0.0) -> dict:
+        """The transaction as JSON-ready fields, its time relative to the log time `t0`."""
+        return {"t_s": self.start_s - t0, "addressing": self.addressing, "service": self.service,
                 "sid": f"0x{self.sid:02X}", "request": self.request.hex(),
                 "response": None if self.response is None else self.response.hex(),
                 "response_time_ms": None if self.response_s is None
@@ -216,6 +218,7 @@ class UdsDecoder:
         self.nrcs: Dict[str, int] = {}
         self.dtcs: Dict[str, dict] = {}
         self.response_ms: List[float] = []
+        self.unanswered: List[Transaction] = []  # closed by a later request without a response
 
     def wants(self, arbitration_id: int) -> bool:
         return arbitration_id in self.by_id
@@ -241,6 +244,9 @@ class UdsDecoder:
         t = Transaction(m.start_s, m.channel, m.payload, _service_name(sid), sid)
         self.counts["requests"] += 1
         self._service(t.service)["requests"] += 1
+        for old in [o for o in self.outstanding if o.addressing == m.channel]:
+            self.outstanding.remove(old)  # the tester has moved on: unanswered
+            self.unanswered.append(old)
         self.outstanding.append(t)
         if len(self.transactions) < MAX_TRANSACTIONS_KEPT:
             self.transactions.append(t)
@@ -251,7 +257,7 @@ class UdsDecoder:
         payload = m.payload
         negative = payload[0] == 0x7F
         sid = (payload[1] if len(payload) > 1 else -1) if negative else payload[0] - 0x40
-        match = next((t for t in self.outstanding if t.sid == sid), None)
+        match = next((t for t in reversed(self.outstanding) if t.sid == sid), None)
         if match is None:
             self.counts["unsolicited_responses"] += 1
             return
@@ -287,11 +293,12 @@ class UdsDecoder:
                     seen.update(status=d["status"], bits=d["bits"], last_s=match.start_s)
                     seen["reports"] += 1
 
-    def summary(self) -> Optional[dict]:
-        """The UDS section of hhv-trace's summary; None when the trace has no UDS frame."""
+    def summary(self, t0: float = 0.0) -> Optional[dict]:
+        """The UDS section of hhv-trace's summary (times relative to the log time `t0`, e.g. the
+        trace's first frame); None when the trace has no UDS frame."""
         if not any(self.frames.values()):
             return None
-        unanswered = [t for t in self.outstanding]
+        unanswered = self.unanswered + self.outstanding
         counts = dict(self.counts, unanswered=len(unanswered))
         ms = sorted(self.response_ms)
         return {
@@ -304,8 +311,9 @@ class UdsDecoder:
             "negative_responses": dict(sorted(self.nrcs.items())),
             "response_time_ms": None if not ms else {
                 "p50": ms[len(ms) // 2], "max": ms[-1], "min": ms[0]},
-            "dtcs": dict(sorted(self.dtcs.items())),
-            "unanswered_requests": [t.as_dict() for t in unanswered[:20]],
+            "dtcs": {k: dict(v, first_s=v["first_s"] - t0, last_s=v["last_s"] - t0)
+                     for k, v in sorted(self.dtcs.items())},
+            "unanswered_requests": [t.as_dict(t0) for t in unanswered[:20]],
             "transactions": len(self.transactions),
         }
 
