@@ -216,3 +216,24 @@ def test_a_lost_response_leaves_its_request_unanswered_not_mispaired():
     assert s["positive"] == 1 and s["unanswered"] == 1
     assert s["unanswered_requests"][0]["request"] == "22fd04"
     assert s["response_time_ms"]["max"] < 20
+
+
+def test_a_real_tester_session_with_the_server_decodes_completely():
+    """tests/python/data/uds_vcan_tester.log: the UDS frames of a candump -L of
+    tests/hil/test_uds_vcan.py in the vcan VM (udsoncan + can-isotp against `hhv ecu`)."""
+    log = SOURCE / "tests" / "python" / "data" / "uds_vcan_tester.log"
+    u = json.loads(hhv_trace("summary", "--json", log))["uds"]
+    assert (u["requests"], u["responses"], u["positive"], u["negative"]) == (25, 24, 17, 7)
+    assert u["isotp_errors"] == {} and u["unsolicited_responses"] == 0
+    # The one request without an answer: the functional unknown service (docs/uds.md).
+    assert [(t["addressing"], t["request"]) for t in u["unanswered_requests"]] == [("functional", "2701")]
+    assert u["negative_responses"] == {
+        "IncorrectMessageLengthOrInvalidFormat": 1, "RequestOutOfRange": 1, "ServiceNotSupported": 1,
+        "ServiceNotSupportedInActiveSession": 1, "SubFunctionNotSupported": 2,
+        "SubFunctionNotSupportedInActiveSession": 1}
+    # The injected faults' DTCs, confirmed, as the server reported them.
+    assert {"0xF00283", "0xF00381", "0x1A0000"} <= set(u["dtcs"])
+    assert u["dtcs"]["0xF00283"]["status"] == "0x2E"
+    snap = [t for t in json.loads(hhv_trace("uds", "--json", log))["transactions"]
+            if t["request"] == "1904f0028301"][0]
+    assert snap["dtcs"][0]["snapshots"][0]["did"] == "0xFD10"
