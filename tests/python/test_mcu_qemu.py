@@ -714,7 +714,7 @@ def test_image_fits_an_ecu_budget():
             section[fields[0]] = int(fields[1])
     flash = sum(section.get(s, 0) for s in (".vectors", ".text", ".ARM.exidx", ".init_array",
                                             ".preinit_array", ".fini_array", ".data"))
-    ram = sum(section.get(s, 0) for s in (".stack", ".data", ".bss"))
+    ram = sum(section.get(s, 0) for s in (".stack", ".data", ".bss", ".noinit"))
     print(f"flash {flash} B, RAM {ram} B (stack {section.get('.stack', 0)} B)")
     assert section.get(".text", 0) > 1000
     assert flash <= FLASH_BUDGET_BYTES and ram <= RAM_BUDGET_BYTES
