@@ -1,4 +1,4 @@
-# The `hhv-trace` command line: summary, plot, decode, convert. Wiring only; bad input gets one
+# The `hhv-trace` command line: summary, plot, decode, uds, convert. Wiring only; bad input gets one
 # line on stderr ("hhv-trace: error: ...") and exit status 2, never a traceback.
 from __future__ import annotations
 
@@ -51,6 +51,10 @@ def _parser() -> argparse.ArgumentParser:
     x.add_argument("--a2l", type=Path, default=None,
                    help="A2L (hhv a2l) naming the values; raw addresses without it")
     x.add_argument("-o", "--output", default="-", metavar="CSV", help="output file (default: stdout)")
+    u = sub.add_parser("uds", help="the UDS conversation: one line per request with its service, "
+                       "response or NRC, response time and the DTCs ReadDTCInformation reported")
+    u.add_argument("log", type=Path)
+    u.add_argument("--json", action="store_true", help="print JSON instead of text")
     c = sub.add_parser("convert", help="convert between python-can's log formats (by extension)")
     c.add_argument("input", type=Path)
     c.add_argument("output", type=Path)
@@ -129,6 +133,20 @@ def _run(args) -> int:
             raise TraceError(f"{args.output}: cannot write the CSV ({exc.strerror}); check the folder")
         if args.output != "-":
             print(f"{args.output}: {rows} DAQ rows", file=sys.stderr)
+        return 0
+    if args.command == "uds":
+        from hhv_trace.uds import render_lines, transaction_lines
+
+        trace = _load(args)
+        u, t0 = trace.uds, trace.first_log_s or 0.0
+        if args.json:
+            print(json.dumps(_clean({"summary": u.summary(t0),
+                                     "transactions": [t.as_dict(t0) for t in u.transactions]}), indent=2))
+        elif u.summary() is None:
+            print(f"{args.log}: no UDS frame (IDs {', '.join(f'0x{v:03X}' for v in u.ids.values())})")
+        else:
+            lines = transaction_lines(u, t0) + render_lines(u.summary(t0))
+            print("\n".join(lines))
         return 0
     if args.command == "convert":
         from hhv_trace.convert import convert
