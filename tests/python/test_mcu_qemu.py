@@ -323,6 +323,25 @@ def test_controller_on_mcu_matches_host_over_a_recorded_run(tmp_path):
     assert "dropped_tx=0" in mcu.stdout.splitlines()[-1]
 
 
+def run_on_mcu_and_hosts(tmp_path, mode, records):
+    """Writes `records` (a `mode MODE` vector) to MODE.txt and runs it on the MCU and both host
+    builds; asserts each ran and took the mode line. Returns ({"mcu", "float", "double": stdout,
+    "mcu_result": the MCU's CompletedProcess}, {the same names: parse_output()})."""
+    write(tmp_path / f"{mode}.txt", records)
+    mcu = run_mcu(tmp_path, f"{mode}.txt")
+    assert mcu.returncode == 0, mcu.stderr
+    outputs = {"mcu": mcu.stdout}
+    for name, runner in (("float", HOST_FLOAT), ("double", HOST_DOUBLE)):
+        run = run_host(runner, tmp_path / f"{mode}.txt")
+        assert run.returncode == 0, run.stderr
+        outputs[name] = run.stdout
+    for name, text in outputs.items():
+        assert text.splitlines()[1] == f"# mode {mode}", f"{name}: the mode line was not taken"
+    runs = {name: parse_output(text) for name, text in outputs.items()}
+    outputs["mcu_result"] = mcu
+    return outputs, runs
+
+
 def test_map_mode_on_mcu_matches_host_over_a_recorded_run(tmp_path):
     """The same 60 s of the HWFET as above (dropout and bad CRC included) with `mode map`: the
     controller reads the calibration maps (Algorithm::map); MCU, host float and host double
@@ -335,17 +354,8 @@ def test_map_mode_on_mcu_matches_host_over_a_recorded_run(tmp_path):
     records = make_vector.controller_records(make_vector.read_epa_cycle(HWFET), 0.0, 60.0,
                                              wheel_dropout_s=(30.0, 30.2), corrupt_at_s=40.0,
                                              mode="map")
-    write(tmp_path / "map.txt", records)
-    mcu = run_mcu(tmp_path, "map.txt")
-    assert mcu.returncode == 0, mcu.stderr
-    outputs = {"mcu": mcu.stdout}
-    for name, runner in (("float", HOST_FLOAT), ("double", HOST_DOUBLE)):
-        run = run_host(runner, tmp_path / "map.txt")
-        assert run.returncode == 0, run.stderr
-        outputs[name] = run.stdout
-    for name, text in outputs.items():
-        assert text.splitlines()[1] == "# mode map", f"{name}: the mode line was not taken"
-    runs = {name: parse_output(text) for name, text in outputs.items()}
+    outputs, runs = run_on_mcu_and_hosts(tmp_path, "map", records)
+    mcu = outputs["mcu_result"]
     compare_controller_runs(runs["float"], runs["mcu"], "MCU vs host float")
     compare_controller_runs(runs["double"], runs["float"], "host float vs host double")
     steps = [r for r in runs["mcu"] if r["kind"] == "step"]
@@ -395,17 +405,8 @@ def test_accumulator_mode_on_mcu_matches_host_and_covers_every_branch(tmp_path):
     pytest.importorskip("cantools", reason="cantools is installed into .venv by tools/setup.sh")
     trace = []
     records = make_vector.accumulator_scenario_records(trace=trace)
-    write(tmp_path / "accumulator.txt", records)
-    mcu = run_mcu(tmp_path, "accumulator.txt")
-    assert mcu.returncode == 0, mcu.stderr
-    outputs = {"mcu": mcu.stdout}
-    for name, runner in (("float", HOST_FLOAT), ("double", HOST_DOUBLE)):
-        run = run_host(runner, tmp_path / "accumulator.txt")
-        assert run.returncode == 0, run.stderr
-        outputs[name] = run.stdout
-    for name, text in outputs.items():
-        assert text.splitlines()[1] == "# mode accumulator", f"{name}: the mode line was not taken"
-    runs = {name: parse_output(text) for name, text in outputs.items()}
+    outputs, runs = run_on_mcu_and_hosts(tmp_path, "accumulator", records)
+    mcu = outputs["mcu_result"]
     compare_controller_runs(runs["float"], runs["mcu"], "MCU vs host float")
     compare_controller_runs(runs["double"], runs["float"], "host float vs host double",
                             ENERGY_FLOAT_VS_DOUBLE)

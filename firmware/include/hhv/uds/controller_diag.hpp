@@ -3,6 +3,7 @@
 #pragma once
 #include <cstdint>
 
+#include "hhv/can/crc32.hpp"
 #include "hhv/control/controller.hpp"
 #include "hhv/uds/dtc.hpp"
 #include "hhv/uds/server.hpp"
@@ -10,21 +11,8 @@
 
 namespace hhv::uds {
 
-/// CRC-32/ISO-HDLC (the XCP BUILD_CHECKSUM's type 0x09) of `n` bytes at `p`, a nibble at a time
-/// through a 16-entry table. Returns the CRC. Cost: two table steps per byte.
-inline std::uint32_t crc32(const std::uint8_t* p, std::uint32_t n) noexcept {
-  static constexpr std::uint32_t kNibble[16] = {
-      0x00000000U, 0x1DB71064U, 0x3B6E20C8U, 0x26D930ACU, 0x76DC4190U, 0x6B6B51F4U,
-      0x4DB26158U, 0x5005713CU, 0xEDB88320U, 0xF00F9344U, 0xD6D6A3E8U, 0xCB61B38CU,
-      0x9B64C2B0U, 0x86D3D2D4U, 0xA00AE278U, 0xBDBDF21CU};
-  std::uint32_t crc = 0xFFFFFFFFU;
-  for (std::uint32_t i = 0; i < n; ++i) {
-    crc ^= p[i];
-    crc = kNibble[crc & 0xFU] ^ (crc >> 4);
-    crc = kNibble[crc & 0xFU] ^ (crc >> 4);
-  }
-  return crc ^ 0xFFFFFFFFU;
-}
+/// CRC-32/ISO-HDLC of `n` bytes at `p` (can/crc32.hpp, the XCP BUILD_CHECKSUM's type 0x09).
+using hhv::can::crc32;
 
 /// The calibration checksum DID 0xFD00 answers: CRC-32 of the XCP tuning page of `cal` (48
 /// bytes, float and uint32 fields without padding: the same on the image and the host).

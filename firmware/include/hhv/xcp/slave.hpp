@@ -3,6 +3,7 @@
 #pragma once
 #include <cstdint>
 
+#include "hhv/can/crc32.hpp"
 #include "hhv/control/grow_only.hpp"
 #include "hhv/xcp/memory.hpp"
 #include "hhv/xcp/protocol.hpp"
@@ -110,21 +111,13 @@ constexpr void put32(std::uint8_t* p, std::uint32_t v) noexcept {
   for (int i = 0; i < 4; ++i) p[i] = static_cast<std::uint8_t>(v >> (8 * i));
 }
 
-/// CRC-32/ISO-HDLC (checksum type 0x09) of n bytes of region r from address a, a nibble at a
-/// time through a 16-entry table (64 bytes of flash). Returns the CRC. Cost: two table steps
-/// per byte (n ≤ kMaxChecksumBytes; docs/xcp.md has the instructions measured).
+/// CRC-32/ISO-HDLC (checksum type 0x09, can/crc32.hpp) of n bytes of region r from address a.
+/// Returns the CRC. Cost: two table steps per byte (n ≤ kMaxChecksumBytes; docs/xcp.md has the
+/// instructions measured).
 inline std::uint32_t crc32(const Region& r, std::uint32_t a, std::uint32_t n) noexcept {
-  static constexpr std::uint32_t kNibble[16] = {
-      0x00000000U, 0x1DB71064U, 0x3B6E20C8U, 0x26D930ACU, 0x76DC4190U, 0x6B6B51F4U,
-      0x4DB26158U, 0x5005713CU, 0xEDB88320U, 0xF00F9344U, 0xD6D6A3E8U, 0xCB61B38CU,
-      0x9B64C2B0U, 0x86D3D2D4U, 0xA00AE278U, 0xBDBDF21CU};
-  std::uint32_t crc = 0xFFFFFFFFU;
-  for (std::uint32_t i = 0; i < n; ++i) {
-    crc ^= region_byte(r, a + i);
-    crc = kNibble[crc & 0xFU] ^ (crc >> 4);
-    crc = kNibble[crc & 0xFU] ^ (crc >> 4);
-  }
-  return crc ^ 0xFFFFFFFFU;
+  std::uint32_t crc = hhv::can::kCrc32Init;
+  for (std::uint32_t i = 0; i < n; ++i) crc = hhv::can::crc32_update(crc, region_byte(r, a + i));
+  return hhv::can::crc32_final(crc);
 }
 
 /// Stops every DAQ list and frees the configuration. Returns nothing. Cost: O(kMaxDaqLists).
