@@ -11,7 +11,7 @@ import time
 import pytest
 
 from conftest import (CYCLE_STEPS, DEGRADED, INIT, Recorder, data_id, e2e, finish, flags_set,
-                      read_csv, record, start)
+                      read_csv, record, start, with_large_receive_queue)
 
 
 def pair(out, cycle_file, mode, ecu_args=(), plant_args=()):
@@ -90,7 +90,10 @@ def test_spoofed_swashplate_command_from_a_foreign_sender(db, cycle_file, loopba
     message = db.get_message_by_name("ECU_COMMAND")
 
     def spoof():
-        bus = can.Bus(interface="socketcan", channel="vcan0")
+        # Only PLANT_SYNC reaches it (a kernel filter): a Python peer in the TCG VM that read
+        # all seven frames of a step would fall behind a lockstep loop at ~1,000 steps/s.
+        bus = with_large_receive_queue(can.Bus(interface="socketcan", channel="vcan0",
+                                               can_filters=[{"can_id": 0x080, "can_mask": 0x7FF}]))
         counter = 0
         while not stop.is_set():
             m = bus.recv(timeout=0.1)
